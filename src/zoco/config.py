@@ -1,0 +1,146 @@
+"""Typed run configuration, loaded from and saved to YAML.
+
+A run is fully described by one `SolveConfig`. `zoco.tasks.default_config(task)` gives the
+task's defaults; a config file may set any subset of fields on top of them; command-line options
+override both. The resolved config is saved as ``config.yaml`` in every result directory, and
+``zoco solve TASK --config that/config.yaml`` reproduces the run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal, Optional
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+Vec3 = tuple[float, float, float]
+
+
+class ConfigError(ValueError):
+    """A malformed or invalid config file or value; the message names the field."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class CostConfig(_Strict):
+    """Weights of the paper's Table II (see `zoco.cost` for the exact terms)."""
+
+    height: float = 5.0
+    orientation: float = 10.0
+    joints: float = 5.0
+    lin_vel: Vec3 = (5.0, 1.0, 1.0)
+    ang_vel: float = 1.0
+    terminal_position: float = 200.0
+    terminal_orientation: float = 20.0
+    terminal_joints: float = 10.0
+    joint_vel: float = 1e-2
+    ctrl: float = 1e-2
+    contact: float = Field(7.5, description="w_C, per (step, foot) contact mismatch")
+    forbidden: float = Field(0.0, description="w_floor, per (step, body) contact with a forbidden patch")
+    forbidden_patches: list[str] = Field(default_factory=list)
+    running_scale: float = Field(1.0, description="multiplies the running and regularization sums")
+
+
+class CEMConfig(_Strict):
+    """Cross-entropy method settings (Table I defaults; see `zoco.cem` for the update rule)."""
+
+    samples: int = Field(1024, ge=2)
+    iterations: int = Field(200, ge=1)
+    elite_fraction: float = Field(0.05, gt=0, le=1)
+    beta_mean: float = Field(0.99, ge=0, le=1)
+    beta_cov: float = Field(0.3, ge=0, le=1)
+    init_std: float = Field(0.15, gt=0, description="initial std of the normalized knots")
+    min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
+    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
+
+
+class ModelConfig(_Strict):
+    """Robot model and simulator choices (measured; see README)."""
+
+    collision: Literal["feet_base", "feet_base_calves", "full"] = "feet_base"
+    foot_condim: Literal[1, 3, 4, 6] = 3
+    foot_friction: float = Field(0.8, gt=0)
+    timestep: float = Field(0.01, gt=0)
+    integrator: Literal["euler", "implicitfast", "rk4"] = "implicitfast"
+    cone: Literal["pyramidal", "elliptic"] = "pyramidal"
+    solver_iterations: int = Field(20, ge=1)
+    ls_iterations: int = Field(10, ge=1)
+
+
+class GaitConfig(_Strict):
+    """A periodic gait (see `zoco.plan.Gait`)."""
+
+    period: float = Field(gt=0)
+    duty: float = Field(gt=0, le=1)
+    offsets: tuple[float, float, float, float]
+    stance_start: float = Field(0.0, ge=0)
+    stance_end: float = Field(0.0, ge=0)
+
+
+class SolveConfig(_Strict):
+    """Everything one solve needs."""
+
+    task: str
+    horizon: int = Field(200, ge=2, description="T, number of control steps")
+    knots: int = Field(20, ge=2, description="s, spline knots per actuator")
+    seed: int = 0
+    threads: Optional[int] = Field(None, ge=1, description="rollout threads; None: all cores")
+    backend: str = "cpu"
+    v_des: Vec3 = (0.5, 0.0, 0.0)
+    gait: Optional[GaitConfig] = None
+    plan_file: Optional[str] = Field(None, description="contact plan file; overrides the gait")
+    scene_params: dict[str, float] = Field(default_factory=dict)
+    cem: CEMConfig = Field(default_factory=CEMConfig)
+    cost: CostConfig = Field(default_factory=CostConfig)
+    model: ModelConfig = Field(default_factory=ModelConfig)
+
+    @field_validator("backend")
+    @classmethod
+    def _known_backend(cls, value: str) -> str:
+        if value not in ("cpu", "mjx", "warp", "auto"):
+            raise ValueError(f"unknown backend {value!r}; choose cpu, mjx, warp or auto")
+        return value
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False))
+
+    def updated(self, changes: dict[str, Any]) -> "SolveConfig":
+        """A copy with `changes` (a nested mapping, as in a config file) applied and validated."""
+        return _validate(_deep_merge(self.model_dump(mode="json"), changes), "config")
+
+
+def _deep_merge(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict) and key != "scene_params":
+            merged[key] = _deep_merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _validate(data: Any, source: str) -> SolveConfig:
+    try:
+        return SolveConfig.model_validate(data)
+    except ValidationError as err:
+        problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())
+        raise ConfigError(f"{source}: {problems}") from None
+
+
+def read_config_file(path: str | Path) -> dict[str, Any]:
+    """The mapping in a YAML config file (not yet validated)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigError(f"cannot read config file {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of config fields at the top level")
+    return data

@@ -1,0 +1,149 @@
+"""The trajectory cost: the paper's Table II plus the contact term of Eq. (3)-(4).
+
+Every term is a weighted *squared* l2 distance to its reference. With states x_1..x_T (the states
+the controls produce; x_0 is the same for every sample) and controls u_0..u_{T-1}:
+
+running, summed over t = 1..T and multiplied by ``running_scale``:
+    w_height (z_t - h_nom)^2 + w_orientation angle(q_t, q_upright)^2 + w_joints |qj_t - qj_nom|^2
+    + sum_k w_lin_vel[k] (v_t[k] - v_des[k])^2 + w_ang_vel |omega_t|^2
+regularization, summed likewise:
+    w_joint_vel |qdot_j,t|^2 + w_ctrl |u_t - u_nom|^2
+terminal, on x_T:
+    w_terminal_position |p_T - (p_0 + v_des T dt)|^2 + w_terminal_orientation angle(q_T, q_upright)^2
+    + w_terminal_joints |qj_T - qj_nom|^2
+contacts:
+    w_contact * iota_C, iota_C = number of (t, foot) pairs whose realized contact disagrees with
+    the plan (planned patch p: the foot does not touch p; planned swing: the foot touches any patch);
+    w_forbidden * number of (t, robot body) pairs touching a forbidden patch (contact-implicit mode).
+
+Choices the paper leaves open: the orientation error is the geodesic angle 2 acos |<q, q_ref>|
+(yaw included, so upright means the initial heading); the control reference u_nom is the servo
+target that holds the settled stance (zero deviation from it, not u = 0, which would be a
+crouch-breaking target); base linear velocity is in the world frame, angular velocity in the
+base frame (MuJoCo's free-joint convention).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from zoco.config import CostConfig
+from zoco.plan import ContactPlan
+
+
+@dataclass(frozen=True)
+class Reference:
+    """What the cost tracks.
+
+    Attributes:
+        height: nominal base height h_nom (world z, m).
+        joints: nominal joint positions, `(nu,)`.
+        ctrl: control-regularization reference u_nom, `(nu,)`.
+        start: initial base position p_0, `(3,)`.
+        v_des: desired base linear velocity, `(3,)`.
+        duration: T dt (s).
+    """
+
+    height: float
+    joints: np.ndarray
+    ctrl: np.ndarray
+    start: np.ndarray
+    v_des: np.ndarray
+    duration: float
+
+    @property
+    def goal(self) -> np.ndarray:
+        """p_0 + v_des T dt, `(3,)`."""
+        return self.start + self.v_des * self.duration
+
+
+TERMS = ("height", "orientation", "joints", "lin_vel", "ang_vel", "joint_vel", "ctrl",
+         "terminal_position", "terminal_orientation", "terminal_joints", "contact", "forbidden")
+"""Names of the cost terms, in the order of `CostBreakdown.terms`."""
+
+
+@dataclass
+class CostBreakdown:
+    """Per-sample cost terms: `terms (N, len(TERMS))`, `total (N,)` (inf where diverged),
+    `contact_errors (N,)` = iota_C, `mismatch (N, T, n_ee)` bool."""
+
+    terms: np.ndarray
+    total: np.ndarray
+    contact_errors: np.ndarray
+    mismatch: np.ndarray
+
+    def as_dict(self, index: int) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(TERMS, self.terms[index])}
+
+
+def orientation_error(quat: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+    """Geodesic angle (rad) between unit quaternions `(..., 4)` and `reference (4,)` (default
+    identity); returns `(...)`."""
+    ref = np.array([1.0, 0.0, 0.0, 0.0]) if reference is None else reference
+    dot = np.abs(quat @ ref) / np.linalg.norm(quat, axis=-1)
+    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+def contact_mismatch(touching: np.ndarray, plan: ContactPlan) -> np.ndarray:
+    """I_C of Eq. (3) for every sample, step and foot.
+
+    Args:
+        touching: `(N, T, n_ee, n_patches)` bool, foot i touches patch j at step t.
+        plan: contact plan with indices into the same patch order.
+
+    Returns:
+        `(N, T, n_ee)` bool, true where the realized contact disagrees with the plan.
+    """
+    planned = plan.patch
+    on_planned = np.take_along_axis(touching, np.maximum(planned, 0)[None, :, :, None], axis=-1)[..., 0]
+    return np.where(plan.contact[None], ~on_planned, touching.any(axis=-1))
+
+
+def realized_patch(touching: np.ndarray) -> np.ndarray:
+    """`(…, n_patches)` bool -> `(…)` int: the first touched patch, or -1."""
+    return np.where(touching.any(axis=-1), np.argmax(touching, axis=-1), -1)
+
+
+def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.ndarray,
+             forbidden_contacts: np.ndarray, diverged: np.ndarray, plan: ContactPlan,
+             reference: Reference, weights: CostConfig) -> CostBreakdown:
+    """Cost of every sample.
+
+    Args:
+        qpos: `(N, T, nq)` states x_1..x_T (free joint first: position, quaternion; then joints).
+        qvel: `(N, T, nv)`.
+        ctrl: `(N, T, nu)` controls u_0..u_{T-1}.
+        touching: `(N, T, n_ee, n_patches)` bool.
+        forbidden_contacts: `(N, T)` number of robot bodies touching a forbidden patch.
+        diverged: `(N,)` bool; those samples get an infinite total.
+        plan: contact plan (indices in the scene's patch order).
+        reference: tracking references.
+        weights: cost weights.
+    """
+    w = weights
+    run = w.running_scale
+    pos, quat, joints = qpos[..., 0:3], qpos[..., 3:7], qpos[..., 7:]
+    lin_vel, ang_vel, joint_vel = qvel[..., 0:3], qvel[..., 3:6], qvel[..., 6:]
+    tilt = orientation_error(quat)
+    n = qpos.shape[0]
+    terms = np.empty((n, len(TERMS)))
+    terms[:, 0] = run * w.height * ((pos[..., 2] - reference.height) ** 2).sum(-1)
+    terms[:, 1] = run * w.orientation * (tilt**2).sum(-1)
+    terms[:, 2] = run * w.joints * ((joints - reference.joints) ** 2).sum((-1, -2))
+    terms[:, 3] = run * (((lin_vel - reference.v_des) ** 2) @ np.asarray(w.lin_vel)).sum(-1)
+    terms[:, 4] = run * w.ang_vel * (ang_vel**2).sum((-1, -2))
+    terms[:, 5] = run * w.joint_vel * (joint_vel**2).sum((-1, -2))
+    terms[:, 6] = run * w.ctrl * ((ctrl - reference.ctrl) ** 2).sum((-1, -2))
+    terms[:, 7] = w.terminal_position * ((pos[:, -1] - reference.goal) ** 2).sum(-1)
+    terms[:, 8] = w.terminal_orientation * tilt[:, -1] ** 2
+    terms[:, 9] = w.terminal_joints * ((joints[:, -1] - reference.joints) ** 2).sum(-1)
+    mismatch = contact_mismatch(touching, plan)
+    contact_errors = mismatch.sum((-1, -2))
+    terms[:, 10] = w.contact * contact_errors
+    terms[:, 11] = w.forbidden * forbidden_contacts.sum(-1)
+    total = terms.sum(-1)
+    bad = diverged | ~np.isfinite(total)
+    total[bad] = np.inf
+    return CostBreakdown(terms, total, contact_errors, mismatch)

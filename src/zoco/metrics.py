@@ -1,0 +1,42 @@
+"""Summary numbers of a solve (what ``metrics.json`` holds)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from zoco.solver import SolveResult
+
+
+def summarize(result: "SolveResult") -> dict[str, Any]:
+    """Summary numbers of a solve (written to metrics.json)."""
+    p, b = result.problem, result.best
+    traj = result.trajectory()
+    n_ee = p.plan.patch.shape[1]
+    start, end = traj["qpos"][0, :3], traj["qpos"][-1, :3]
+    steps = result.iterations_done * p.config.cem.samples
+    realized = traj["realized_patch"]
+    names = p.compiled.patch_names
+    return {
+        "task": p.config.task,
+        "mean_contact_error": b.contact_errors / (p.config.horizon * n_ee),
+        "contact_errors": b.contact_errors,
+        "distance_m": float(np.linalg.norm(end[:2] - start[:2])),
+        "forward_distance_m": float(end[0] - start[0]),
+        "final_height_m": float(end[2]),
+        "min_height_m": float(traj["qpos"][:, 2].min()),
+        "final_cost": b.cost,
+        "cost_terms": b.terms,
+        "best_iteration": b.iteration,
+        "iterations": result.iterations_done,
+        "samples": p.config.cem.samples,
+        "interrupted": result.interrupted,
+        "wall_time_s": result.wall_time_s,
+        "rollout_time_s": result.rollout_time_s,
+        "rollouts_per_second": steps / result.wall_time_s,
+        "steps_per_second": steps * p.config.horizon / result.wall_time_s,
+        "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},
+        "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
+    }

@@ -1,0 +1,79 @@
+"""CPU rollouts on MuJoCo's threaded C rollout (`mujoco.rollout.Rollout`).
+
+Every sample starts from the stance's full physics state *and* its constraint-solver warm start
+(`initial_warmstart`), so a sample's trajectory does not depend on which thread ran it or what
+that thread simulated before: results are bit-identical for any thread count.
+
+The ``found`` contact sensors are evaluated inside `mj_step` before integration, so the sensor
+row recorded after step k describes the state *before* step k. The backend therefore simulates
+T + 1 steps (the last control repeated) and pairs state row t with sensor row t + 1.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from zoco.rollout.base import RolloutBackend, RolloutResult
+from zoco.stance import STATE_SPEC
+
+
+class CpuRollout(RolloutBackend):
+    name = "cpu"
+
+    def __init__(self, compiled, stance, horizon, threads=None):
+        super().__init__(compiled, stance, horizon, threads)
+        model = compiled.model
+        self._model = model
+        self._datas = [mujoco.MjData(model) for _ in range(self.threads)]
+        self._pool = mj_rollout.Rollout(nthread=self.threads)
+        self._nstate = mujoco.mj_stateSize(model, STATE_SPEC)
+        self._batch = 0
+        self._expected_time = stance.state[0] + model.opt.timestep * np.arange(1, horizon + 1)
+
+    def _allocate(self, n: int) -> None:
+        if n == self._batch:
+            return
+        model, steps = self._model, self.horizon + 1
+        self._initial = np.ascontiguousarray(np.broadcast_to(self.stance.state, (n, self._nstate)))
+        self._warmstart = np.ascontiguousarray(np.broadcast_to(self.stance.warmstart, (n, model.nv)))
+        self._control = np.empty((n, steps, model.nu))
+        self._state = np.empty((n, steps, self._nstate))
+        self._sensordata = np.empty((n, steps, model.nsensordata))
+        self._batch = n
+
+    def rollout(self, ctrl: np.ndarray) -> RolloutResult:
+        n, horizon, nu = ctrl.shape
+        if horizon != self.horizon or nu != self._model.nu:
+            raise ValueError(f"controls must be (N, {self.horizon}, {self._model.nu}), got {ctrl.shape}")
+        self._allocate(n)
+        self._control[:, :horizon] = ctrl
+        self._control[:, horizon] = ctrl[:, -1]
+        self._pool.rollout(
+            [self._model] * n, self._datas, self._initial, self._control,
+            control_spec=mujoco.mjtState.mjSTATE_CTRL.value, skip_checks=True, nstep=horizon + 1,
+            initial_warmstart=self._warmstart, state=self._state, sensordata=self._sensordata,
+        )
+        return self._unpack(horizon)
+
+    def _unpack(self, horizon: int) -> RolloutResult:
+        model, compiled = self._model, self.compiled
+        states = self._state[:, :horizon]
+        qpos = states[..., 1:1 + model.nq]
+        qvel = states[..., 1 + model.nq:1 + model.nq + model.nv]
+        sensors = self._sensordata[:, 1:]
+        touching = sensors[..., compiled.foot_sensor_adr] > 0
+        if compiled.robot_sensor_adr.size:
+            robot_contacts = (sensors[..., compiled.robot_sensor_adr] > 0).sum(-1)
+        else:
+            robot_contacts = np.zeros((*sensors.shape[:2], 0), dtype=np.int64)
+        finite = np.isfinite(qpos).all((-1, -2)) & np.isfinite(qvel).all((-1, -2))
+        # MuJoCo resets an unstable simulation to qpos0 and time 0: the clock then disagrees.
+        clock_ok = np.abs(states[..., 0] - self._expected_time).max(-1) < 1e-6
+        return RolloutResult(qpos, qvel, touching, robot_contacts, ~(finite & clock_ok))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None

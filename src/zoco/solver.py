@@ -1,0 +1,232 @@
+"""The solve loop: CEM over spline knots, rolled out by a backend, scored by the cost."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
+from zoco.config import SolveConfig
+from zoco.plan import ContactPlan
+from zoco.rollout import RolloutBackend, create_backend
+from zoco.robot import RobotOptions
+from zoco.spline import KnotControls
+
+
+@dataclass
+class Problem:
+    """Everything fixed during a solve, built once from a config."""
+
+    config: SolveConfig
+    compiled: scenes.CompiledScene
+    stance: stances.Stance
+    plan: ContactPlan
+    reference: cost.Reference
+    controls: KnotControls
+
+    @property
+    def model(self):
+        return self.compiled.model
+
+
+def build_problem(config: SolveConfig) -> Problem:
+    """Scene, settled stance, contact plan, references and control map for `config`."""
+    task = tasks.get_task(config.task)
+    scene = task.build_scene(config.scene_params)
+    m = config.model
+    compiled = scenes.build(
+        scene,
+        RobotOptions(collision=m.collision, foot_condim=m.foot_condim, foot_friction=m.foot_friction),
+        scenes.PhysicsOptions(timestep=m.timestep, integrator=m.integrator, cone=m.cone,
+                              iterations=m.solver_iterations, ls_iterations=m.ls_iterations),
+    )
+    unknown = sorted(set(config.cost.forbidden_patches) - set(scene.patch_names))
+    if unknown:
+        raise ValueError(f"forbidden_patches {unknown} are not patches of scene {scene.name!r}: "
+                         f"{list(scene.patch_names)}")
+    missing = sorted(set(config.cost.forbidden_patches) - set(scene.robot_contact_patches))
+    if missing:
+        raise ValueError(f"forbidden_patches {missing} need whole-robot contact sensors, which scene "
+                         f"{scene.name!r} only has for {list(scene.robot_contact_patches)}")
+    plan = tasks.contact_plan(config, scene)
+    stance = stances.settle(compiled)
+    reference = cost.Reference(
+        height=stance.height, joints=stance.joints, ctrl=stance.ctrl, start=stance.base_pos,
+        v_des=np.asarray(config.v_des, dtype=float), duration=config.horizon * m.timestep)
+    controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
+    return Problem(config, compiled, stance, plan, reference, controls)
+
+
+@dataclass
+class Best:
+    """The lowest-cost sample seen so far."""
+
+    cost: float = np.inf
+    knots: np.ndarray | None = None
+    ctrl: np.ndarray | None = None
+    qpos: np.ndarray | None = None
+    qvel: np.ndarray | None = None
+    touching: np.ndarray | None = None
+    robot_contacts: np.ndarray | None = None
+    terms: dict[str, float] = field(default_factory=dict)
+    contact_errors: int = 0
+    iteration: int = -1
+
+
+@dataclass
+class SolveResult:
+    """A finished (or interrupted) solve."""
+
+    problem: Problem
+    best: Best
+    history: list[dict[str, float]]
+    wall_time_s: float
+    rollout_time_s: float
+    iterations_done: int
+    interrupted: bool
+
+    @property
+    def config(self) -> SolveConfig:
+        return self.problem.config
+
+    def trajectory(self) -> dict[str, np.ndarray]:
+        """Arrays of the best trajectory: qpos/qvel `(T + 1, ·)` including x_0, ctrl `(T, nu)`,
+        knots `(s, nu)` (servo targets) and knots_normalized, touching `(T, n_ee, n_patches)`,
+        realized_patch and planned_patch `(T, n_ee)` (-1: no contact)."""
+        p, b = self.problem, self.best
+        nq, nv = p.model.nq, p.model.nv
+        x0q = p.stance.state[1:1 + nq]
+        x0v = p.stance.state[1 + nq:1 + nq + nv]
+        return {
+            "time": p.model.opt.timestep * np.arange(p.config.horizon + 1),
+            "qpos": np.vstack([x0q, b.qpos]),
+            "qvel": np.vstack([x0v, b.qvel]),
+            "ctrl": b.ctrl,
+            "knots": p.controls.low + (b.knots + 1.0) * p.controls.half_span,
+            "knots_normalized": b.knots,
+            "touching": b.touching,
+            "realized_patch": cost.realized_patch(b.touching),
+            "planned_patch": p.plan.patch,
+            "robot_contacts": b.robot_contacts,
+        }
+
+
+ProgressCallback = Callable[[dict[str, float]], None]
+
+
+def run(problem: Problem, backend: RolloutBackend | None = None,
+        on_iteration: ProgressCallback | None = None) -> SolveResult:
+    """Optimize `problem`. Ctrl-C stops after the current iteration's rollouts and returns the
+    best result so far (with `interrupted` set)."""
+    config = problem.config
+    c = config.cem
+    own_backend = backend is None
+    if own_backend:
+        backend = create_backend(config.backend, problem.compiled, problem.stance, config.horizon, config.threads)
+    rng = np.random.default_rng(config.seed)
+    nu = problem.model.nu
+    mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
+    dist = cem.Gaussian(mean, np.full_like(mean, c.init_std**2))
+    knots = np.empty((c.samples, config.knots, nu))
+    ctrl = np.empty((c.samples, config.horizon, nu))
+    best = Best()
+    history: list[dict[str, float]] = []
+    pairs = config.horizon * problem.plan.patch.shape[1]
+    start = time.perf_counter()
+    rollout_time = 0.0
+    interrupted = False
+    done = 0
+    try:
+        for k in range(c.iterations):
+            cem.sample(dist, c.samples, rng, c.include_mean, out=knots)
+            problem.controls.to_ctrl(knots, out=ctrl)
+            t0 = time.perf_counter()
+            result = backend.rollout(ctrl)
+            rollout_time += time.perf_counter() - t0
+            forbidden = _forbidden_contacts(problem, result.robot_contacts)
+            scores = cost.evaluate(result.qpos, result.qvel, ctrl, result.touching, forbidden,
+                                   result.diverged, problem.plan, problem.reference, config.cost)
+            i = int(np.argmin(scores.total))
+            if scores.total[i] < best.cost:
+                best = Best(float(scores.total[i]), knots[i].copy(), ctrl[i].copy(), result.qpos[i].copy(),
+                            result.qvel[i].copy(), result.touching[i].copy(), result.robot_contacts[i].copy(),
+                            scores.as_dict(i), int(scores.contact_errors[i]), k)
+            dist = cem.update(dist, knots, scores.total, c)
+            done = k + 1
+            finite = np.isfinite(scores.total)
+            record = {
+                "iteration": k,
+                "best_cost": best.cost,
+                "iteration_best_cost": float(scores.total[i]),
+                "mean_contact_error": best.contact_errors / pairs,
+                "iteration_mean_contact_error": float(scores.contact_errors[i]) / pairs,
+                "diverged": int((~finite).sum()),
+                "mean_std": float(np.sqrt(dist.var).mean()),
+                "elapsed_s": time.perf_counter() - start,
+            }
+            history.append(record)
+            if on_iteration is not None:
+                on_iteration(record)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if own_backend:
+            backend.close()
+    if best.knots is None:
+        raise KeyboardInterrupt("interrupted before the first iteration finished")
+    return SolveResult(problem, best, history, time.perf_counter() - start, rollout_time, done, interrupted)
+
+
+def _forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:
+    """`(N, T)` number of robot bodies touching a forbidden patch."""
+    names = problem.compiled.scene.robot_contact_patches
+    cols = [names.index(p) for p in problem.config.cost.forbidden_patches]
+    return robot_contacts[..., cols].sum(-1)
+
+
+def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | Path | None = None,
+          progress: bool = True, **overrides: Any) -> SolveResult:
+    """Solve `task` in one call (the Python API of ``zoco solve``).
+
+    Args:
+        task: task name (ignored when `config` is given).
+        config: a full config; defaults to the task's.
+        out: result directory to write (config, plan, arrays, metrics, figures); None writes nothing.
+        progress: show a progress display.
+        **overrides: shortcuts `samples`, `iterations`, `seed`, `threads`, `backend`, or any
+            top-level `SolveConfig` field.
+
+    Example:
+        >>> result = zoco.solve("trot", samples=64, iterations=3, out="runs/quick")
+    """
+    from zoco import outputs
+
+    config = config or tasks.get_task(task).default_config()
+    config = apply_overrides(config, overrides)
+    problem = build_problem(config)
+    display = outputs.ProgressDisplay(config) if progress else None
+    try:
+        result = run(problem, on_iteration=display.update if display else None)
+    finally:
+        if display:
+            display.close()
+    if out is not None:
+        outputs.write_result(result, Path(out))
+    return result
+
+
+def apply_overrides(config: SolveConfig, overrides: dict[str, Any]) -> SolveConfig:
+    """Apply keyword shortcuts (samples, iterations -> cem.*) and top-level fields."""
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if key in ("samples", "iterations"):
+            changes.setdefault("cem", {})[key] = value
+        else:
+            changes[key] = value
+    return config.updated(changes) if changes else config

@@ -1,0 +1,77 @@
+"""The task registry: a task names a scene, a contact plan and its default solver settings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from zoco import scene as scenes
+from zoco.config import ConfigError, GaitConfig, SolveConfig
+from zoco.plan import GAITS, ContactPlan, Gait, PlanError
+
+
+@dataclass(frozen=True)
+class Task:
+    """A named problem.
+
+    Attributes:
+        name: task name used on the command line.
+        description: one line for `zoco tasks`.
+        build_scene: scene from the config's `scene_params`.
+        default_config: the task's fully resolved default config.
+    """
+
+    name: str
+    description: str
+    build_scene: Callable[[dict[str, float]], scenes.Scene]
+    default_config: Callable[[], SolveConfig]
+
+
+def _flat_scene(params: dict[str, float]) -> scenes.Scene:
+    if params:
+        raise ConfigError(f"the flat scene takes no scene_params, got {sorted(params)}")
+    return scenes.flat_scene()
+
+
+def _gait_task(name: str, description: str) -> Task:
+    gait = GAITS[name]
+
+    def default() -> SolveConfig:
+        return SolveConfig(task=name, gait=GaitConfig(
+            period=gait.period, duty=gait.duty, offsets=gait.offsets,
+            stance_start=gait.stance_start, stance_end=gait.stance_end))
+
+    return Task(name, description, _flat_scene, default)
+
+
+TASKS: dict[str, Task] = {
+    "trot": _gait_task("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s"),
+    "pronk": _gait_task("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
+    "bound": _gait_task("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
+}
+
+
+def get_task(name: str) -> Task:
+    if name not in TASKS:
+        raise ConfigError(f"unknown task {name!r}; available tasks: {', '.join(sorted(TASKS))}")
+    return TASKS[name]
+
+
+def contact_plan(config: SolveConfig, scene: scenes.Scene) -> ContactPlan:
+    """The config's contact plan (its plan file, else its gait on the start patch), validated
+    against the scene and indexed in the scene's patch order."""
+    dt = config.model.timestep
+    if config.plan_file is not None:
+        path = Path(config.plan_file)
+        plan = ContactPlan.load(path)
+    elif config.gait is not None:
+        g = config.gait
+        plan = Gait(g.period, g.duty, g.offsets, g.stance_start, g.stance_end).plan(
+            config.horizon, dt, scene.start_patch)
+    else:
+        raise ConfigError(f"task {config.task!r}: the config has neither a gait nor a plan_file")
+    plan.validate_against(scene.patch_names, config.horizon)
+    if abs(plan.dt - dt) > 1e-12:
+        raise PlanError(f"plan step dt = {plan.dt} s differs from the simulation timestep {dt} s")
+    return plan.reindexed(scene.patch_names)
