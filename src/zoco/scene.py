@@ -164,6 +164,8 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
         geom = spec.worldbody.add_geom(name=patch.name, pos=patch.pos, rgba=patch.rgba)
         geom.type = mujoco.mjtGeom.mjGEOM_PLANE if patch.kind == "plane" else mujoco.mjtGeom.mjGEOM_BOX
         geom.size = (patch.size[0], patch.size[1], 0.05) if patch.kind == "plane" else patch.size
+        # MjSpec reads `alt` only when its type says which representation is set.
+        geom.alt.type = mujoco.mjtOrientation.mjORIENTATION_EULER
         geom.alt.euler = np.deg2rad(patch.euler)
         geom.contype = robot.WORLD_CONTYPE
         geom.conaffinity = robot.WORLD_CONAFFINITY

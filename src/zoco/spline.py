@@ -17,15 +17,16 @@ def knot_steps(n_knots: int, horizon: int) -> np.ndarray:
     return np.linspace(0.0, horizon - 1, n_knots)
 
 
-def interpolation_matrix(n_knots: int, horizon: int) -> np.ndarray:
-    """`(T, s)` matrix B with controls = B @ knots for one actuator."""
+def interpolation_matrix(n_knots: int, horizon: int, steps: np.ndarray | None = None) -> np.ndarray:
+    """`(T, s)` matrix B with controls = B @ knots for one actuator, evaluated at every step
+    (or at the given fractional `steps`, `(M,)` -> `(M, s)`)."""
     if n_knots < 2:
         raise ValueError(f"need at least 2 knots, got {n_knots}")
     if n_knots > horizon:
         raise ValueError(f"need at most one knot per step: {n_knots} knots for {horizon} steps")
     bc = "not-a-knot" if n_knots >= 4 else "natural"
     spline = CubicSpline(knot_steps(n_knots, horizon), np.eye(n_knots), bc_type=bc, axis=0)
-    return spline(np.arange(horizon))
+    return spline(np.arange(horizon) if steps is None else steps)
 
 
 def interpolate(matrix: np.ndarray, knots: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

@@ -42,7 +42,7 @@ class Stance:
 
 
 def settle(compiled: CompiledScene, integral_gain: float = 0.01, integral_time: float = 2.0,
-           hold_time: float = 1.0) -> Stance:
+           hold_time: float = 2.0) -> Stance:
     """Settle the Go2 on the scene's start patch (see module docstring).
 
     Args:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Optional
 
-from zoco import scene as scenes
+from zoco import gap, scene as scenes
 from zoco.config import ConfigError, GaitConfig, SolveConfig
 from zoco.plan import GAITS, ContactPlan, Gait, PlanError
 
@@ -20,12 +20,16 @@ class Task:
         description: one line for `zoco tasks`.
         build_scene: scene from the config's `scene_params`.
         default_config: the task's fully resolved default config.
+        contact_implicit: config changes giving the task's contact-implicit baseline (None: it has none).
+        metrics: task outcome numbers added to metrics.json, from a `SolveResult`.
     """
 
     name: str
     description: str
     build_scene: Callable[[dict[str, float]], scenes.Scene]
     default_config: Callable[[], SolveConfig]
+    contact_implicit: Optional[dict[str, Any]] = None
+    metrics: Optional[Callable[[Any], dict[str, Any]]] = None
 
 
 def _flat_scene(params: dict[str, float]) -> scenes.Scene:
@@ -49,6 +53,8 @@ TASKS: dict[str, Task] = {
     "trot": _gait_task("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s"),
     "pronk": _gait_task("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
     "bound": _gait_task("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
+    "gap": Task("gap", "cross a 0.75 m gap on two 45-degree side walls, shipped plan, K = 1000",
+                lambda params: gap.gap_scene(**params), gap.default_config, gap.CONTACT_IMPLICIT, gap.metrics),
 }
 
 
@@ -56,6 +62,14 @@ def get_task(name: str) -> Task:
     if name not in TASKS:
         raise ConfigError(f"unknown task {name!r}; available tasks: {', '.join(sorted(TASKS))}")
     return TASKS[name]
+
+
+def contact_implicit(config: SolveConfig) -> SolveConfig:
+    """`config` turned into its task's contact-implicit baseline (paper Section IV-C)."""
+    changes = get_task(config.task).contact_implicit
+    if changes is None:
+        raise ConfigError(f"task {config.task!r} has no contact-implicit variant")
+    return config.updated(changes)
 
 
 def contact_plan(config: SolveConfig, scene: scenes.Scene) -> ContactPlan:

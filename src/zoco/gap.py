@@ -1,0 +1,145 @@
+"""The gap task (paper Section IV-C): cross a pit between two platforms using two inclined side walls.
+
+Geometry (world frame, metres; x forward, the pit floor at z = 0)::
+
+        start                gap (l_gap)               goal
+    ==============|                              |==============   <- platform tops
+                   \\ wall_left (y > 0), wall_right (y < 0):  /
+                    inclined faces beside the gap, x in [0, l_gap]
+    ______________________________________________________________ floor (never valid)
+
+The start platform ends at x = 0, the goal platform begins at x = l_gap. Each wall is a slab whose
+upper face is inclined by `wall_angle` from horizontal and faces the centre line, so a foot
+pressing on it gets a force pointing up and inward; the two walls together can carry the robot.
+The faces cross the start platform's top height at |y| = `wall_distance` and span from
+`wall_depth` below to `wall_height` above that height. The defaults keep the walls' lower edges
+outside the feet's standing track (|y| = 0.15 m), so a robot that walks straight off the edge
+misses them and falls to the floor: the walls help only a robot that reaches out to them.
+
+The robot starts with its base `start_offset` behind the start edge (front feet ~4 cm from it).
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from zoco.config import ConfigError, SolveConfig
+from zoco.scene import Patch, Scene
+
+if TYPE_CHECKING:
+    from zoco.solver import SolveResult
+
+DEFAULTS: dict[str, float] = {
+    "gap_length": 0.75,
+    "wall_angle": 45.0,
+    "wall_distance": 0.24,
+    "wall_height": 0.25,
+    "wall_depth": 0.04,
+    "wall_thickness": 0.05,
+    "start_height": 0.4,
+    "goal_height": 0.4,
+    "platform_length": 1.0,
+    "platform_width": 1.2,
+    "start_offset": 0.24,
+}
+"""Scene parameters (m, deg for `wall_angle`); see the module docstring."""
+
+PATCHES = ("start", "wall_left", "wall_right", "goal", "floor")
+
+CONTACT_IMPLICIT: dict[str, Any] = {"cost": {"contact": 0.0, "forbidden": 7.5, "forbidden_patches": ["floor"]}}
+"""Config changes of the paper's contact-implicit baseline: w_C = 0, w_floor = 7.5."""
+
+
+def plan_path() -> str:
+    """The shipped contact plan of the crossing (package data)."""
+    return str(resources.files("zoco") / "data" / "gap_plan.yaml")
+
+
+def scene_params(params: dict[str, float]) -> dict[str, float]:
+    """`params` over `DEFAULTS`, checked; unknown keys or impossible geometry raise ConfigError."""
+    unknown = sorted(set(params) - set(DEFAULTS))
+    if unknown:
+        raise ConfigError(f"gap scene: unknown scene_params {unknown}; known: {sorted(DEFAULTS)}")
+    p = {**DEFAULTS, **params}
+    if not 0.0 < p["wall_angle"] <= 90.0:
+        raise ConfigError(f"gap scene: wall_angle must be in (0, 90] degrees, got {p['wall_angle']}")
+    positive = ["gap_length", "wall_thickness", "start_height", "goal_height", "platform_length",
+                "platform_width", "start_offset"]
+    for key in positive:
+        if p[key] <= 0:
+            raise ConfigError(f"gap scene: {key} must be positive, got {p[key]}")
+    if p["wall_height"] + p["wall_depth"] <= 0:
+        raise ConfigError("gap scene: wall_height + wall_depth (the walls' vertical extent) must be positive")
+    if p["start_height"] - p["wall_depth"] < 0:
+        raise ConfigError("gap scene: the walls would reach below the floor (wall_depth > start_height)")
+    if p["wall_distance"] - p["wall_depth"] / math.tan(math.radians(p["wall_angle"])) <= 0:
+        raise ConfigError("gap scene: the walls' lower edges would cross the centre line; "
+                          "increase wall_distance or reduce wall_depth")
+    if p["start_offset"] >= p["platform_length"]:
+        raise ConfigError("gap scene: start_offset must be shorter than platform_length")
+    return p
+
+
+def gap_scene(**params: float) -> Scene:
+    """The gap scene; keyword arguments override `DEFAULTS`."""
+    p = scene_params(params)
+    gap, length, width = p["gap_length"], p["platform_length"], p["platform_width"]
+    hs, hg = p["start_height"], p["goal_height"]
+    alpha = math.radians(p["wall_angle"])
+    # The face runs along x; across it, from its lower edge (y_lo, hs - depth) up and outward.
+    face_width = (p["wall_height"] + p["wall_depth"]) / math.sin(alpha)
+    face_mid_z = hs + (p["wall_height"] - p["wall_depth"]) / 2
+    face_mid_y = p["wall_distance"] + (face_mid_z - hs) / math.tan(alpha)
+    half_t = p["wall_thickness"] / 2
+
+    def wall(name: str, side: float) -> Patch:
+        # Rotating the slab by alpha about x turns its +z face normal to (0, -side sin a, cos a).
+        normal = np.array([0.0, -side * math.sin(alpha), math.cos(alpha)])
+        centre = np.array([gap / 2, side * face_mid_y, face_mid_z]) - half_t * normal
+        return Patch(name, "box", tuple(centre), (gap / 2, face_width / 2, half_t), (side * p["wall_angle"], 0, 0),
+                     rgba=(0.85, 0.55, 0.25, 1) if side > 0 else (0.3, 0.65, 0.35, 1))
+
+    return Scene(
+        name="gap",
+        patches=(
+            Patch("start", "box", (-length / 2, 0, hs / 2), (length / 2, width / 2, hs / 2), rgba=(0.3, 0.45, 0.8, 1)),
+            wall("wall_left", 1.0),
+            wall("wall_right", -1.0),
+            Patch("goal", "box", (gap + length / 2, 0, hg / 2), (length / 2, width / 2, hg / 2),
+                  rgba=(0.6, 0.35, 0.7, 1)),
+            Patch("floor", "plane", (gap / 2, 0, 0), (3.0, 3.0, 0.05), rgba=(0.75, 0.3, 0.3, 1)),
+        ),
+        start_xy=(-p["start_offset"], 0.0),
+        start_patch="start",
+        robot_contact_patches=("floor",),
+    )
+
+
+def default_config() -> SolveConfig:
+    """Paper settings: the shipped plan, K = 1000, v_des = [0.5, 0, 0], Table II weights."""
+    config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS))
+    return config.updated({"cem": {"iterations": 1000}})
+
+
+def metrics(result: "SolveResult") -> dict[str, Any]:
+    """Task outcome: `goal_reached` (base over the goal platform at the end and every foot on
+    `goal`), `floor_contacts` (number of (step, robot body) contacts with `floor`)."""
+    problem = result.problem
+    scene = problem.compiled.scene
+    goal = scene.patch("goal")
+    traj = result.trajectory()
+    base = traj["qpos"][-1, :3]
+    over_goal = (abs(base[0] - goal.pos[0]) <= goal.size[0] and abs(base[1] - goal.pos[1]) <= goal.size[1]
+                 and base[2] > goal.top_height())
+    feet_on_goal = bool((traj["realized_patch"][-1] == scene.patch_names.index("goal")).all())
+    floor = scene.robot_contact_patches.index("floor")
+    return {
+        "goal_reached": bool(over_goal and feet_on_goal),
+        "base_over_goal": bool(over_goal),
+        "feet_on_goal_at_end": feet_on_goal,
+        "floor_contacts": int(traj["robot_contacts"][:, floor].sum()),
+    }

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+
+from zoco import cem
+from zoco.config import CEMConfig
+
+
+def test_update_rule_mixes_elite_statistics_with_momentum():
+    config = CEMConfig(samples=4, elite_fraction=0.5, beta_mean=0.75, beta_cov=0.5, min_std=0.0)
+    dist = cem.Gaussian(np.array([0.0]), np.array([1.0]))
+    samples = np.array([[0.4], [-0.9], [0.8], [0.1]])
+    costs = np.array([1.0, 5.0, 2.0, np.inf])
+    new = cem.update(dist, samples, costs, config)
+    # Elites: samples 0 and 2 (mean 0.6, variance 0.04).
+    assert new.mean[0] == pytest.approx(0.75 * 0.6 + 0.25 * 0.0)
+    assert new.var[0] == pytest.approx(0.5 * 0.04 + 0.5 * 1.0)
+
+
+def test_min_std_floors_the_variance_and_all_infinite_costs_change_nothing():
+    config = CEMConfig(samples=2, elite_fraction=0.5, beta_mean=1.0, beta_cov=1.0, min_std=0.1)
+    dist = cem.Gaussian(np.zeros(2), np.ones(2))
+    new = cem.update(dist, np.array([[0.2, 0.3], [0.5, 0.5]]), np.array([0.0, 1.0]), config)
+    np.testing.assert_allclose(new.var, [0.01, 0.01])
+    same = cem.update(dist, np.ones((2, 2)), np.array([np.inf, np.nan]), config)
+    assert same is dist
+
+
+def test_samples_are_clipped_and_include_the_mean():
+    rng = np.random.default_rng(0)
+    dist = cem.Gaussian(np.full((3, 2), 0.9), np.full((3, 2), 1.0))
+    z = cem.sample(dist, 500, rng, include_mean=True)
+    assert z.shape == (500, 3, 2)
+    assert z.min() >= -1 and z.max() <= 1
+    np.testing.assert_array_equal(z[0], dist.mean)
+    assert (z == 1.0).mean() > 0.3  # about half the draws exceed the box
+
+
+def test_cem_converges_on_a_quadratic():
+    rng = np.random.default_rng(1)
+    target = np.array([0.3, -0.5, 0.1, 0.7])
+    config = CEMConfig(samples=200, elite_fraction=0.1, beta_mean=0.9, beta_cov=0.5, min_std=0.0)
+    dist = cem.Gaussian(np.zeros(4), np.full(4, 0.25))
+    for _ in range(60):
+        z = cem.sample(dist, config.samples, rng, include_mean=True)
+        dist = cem.update(dist, z, ((z - target) ** 2).sum(-1), config)
+    np.testing.assert_allclose(dist.mean, target, atol=1e-3)
+    assert np.sqrt(dist.var).max() < 1e-3

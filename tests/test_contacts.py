@@ -1,0 +1,75 @@
+import mujoco
+import numpy as np
+
+from zoco import robot
+from zoco.rollout import create_backend
+
+
+def _hold(stance, steps, n=1):
+    return np.broadcast_to(stance.ctrl, (n, steps, len(stance.ctrl))).copy()
+
+
+def test_settled_stance_is_at_rest_with_feet_on_the_floor(flat):
+    compiled, stance = flat
+    assert stance.residual_speed < 0.02
+    assert 0.25 < stance.height < 0.3
+    np.testing.assert_allclose(stance.joints, robot.HOME_JOINTS, atol=0.05)
+    data = mujoco.MjData(compiled.model)
+    mujoco.mj_setState(compiled.model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.mj_forward(compiled.model, data)
+    touching = {(data.contact[i].geom1, data.contact[i].geom2) for i in range(data.ncon)}
+    floor = compiled.patch_geoms[0]
+    assert all((floor, foot) in touching or (foot, floor) in touching for foot in compiled.foot_geoms)
+    assert data.ncon == 4  # only the feet touch: no calf or trunk contact
+
+
+def test_resting_feet_are_detected_on_floor_and_a_lifted_foot_on_none(flat):
+    compiled, stance = flat
+    steps = 40
+    ctrl = _hold(stance, steps, n=2)
+    # Sample 1 folds the front-left leg: thigh forward and calf tucked lift the foot off the floor.
+    ctrl[1, :, 1] = 1.6
+    ctrl[1, :, 2] = -2.5
+    with create_backend("cpu", compiled, stance, steps, threads=1) as backend:
+        result = backend.rollout(ctrl)
+    assert result.touching.shape == (2, steps, 4, 1)
+    assert not result.diverged.any()
+    assert result.touching[0, :, :, 0].all()
+    lifted = result.touching[1, 5:30, :, 0]
+    assert not lifted[:, 0].any()
+    data = mujoco.MjData(compiled.model)
+    # Cross-check the sensors against the foot's height from forward kinematics.
+    data.qpos[:] = result.qpos[1, 20]
+    mujoco.mj_kinematics(compiled.model, data)
+    assert data.geom_xpos[compiled.foot_geoms[0], 2] - robot.FOOT_RADIUS > 0.01
+    assert lifted[:, 1:3].all()  # FR and RL keep supporting the robot
+
+
+def test_rollout_rows_are_the_states_after_each_control(flat):
+    compiled, stance = flat
+    ctrl = _hold(stance, 5)
+    with create_backend("cpu", compiled, stance, 5, threads=1) as backend:
+        result = backend.rollout(ctrl)
+    model = compiled.model
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data.qacc_warmstart[:] = stance.warmstart
+    for t in range(5):
+        data.ctrl[:] = ctrl[0, t]
+        mujoco.mj_step(model, data)
+        np.testing.assert_array_equal(result.qpos[0, t], data.qpos)
+
+
+def test_an_unstable_rollout_is_flagged_not_raised(flat):
+    compiled, stance = flat
+    model = compiled.model
+    timestep = model.opt.timestep
+    ctrl = _hold(stance, 30, n=2)
+    ctrl[1] = np.where(np.arange(30)[:, None] % 2, 3.0, -2.5)  # bang-bang targets
+    try:
+        model.opt.timestep = 0.2  # far beyond what the servos tolerate
+        with create_backend("cpu", compiled, stance, 30, threads=1) as backend:
+            result = backend.rollout(ctrl)
+    finally:
+        model.opt.timestep = timestep
+    assert result.diverged[1]

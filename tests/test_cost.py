@@ -1,0 +1,88 @@
+import numpy as np
+import pytest
+
+from zoco.config import CostConfig
+from zoco.cost import TERMS, Reference, contact_mismatch, evaluate, orientation_error, realized_patch
+from zoco.plan import ContactPlan
+
+NU = 12
+
+
+def _reference():
+    return Reference(height=0.3, joints=np.full(NU, 0.5), ctrl=np.full(NU, 0.4), start=np.array([1.0, 2.0, 0.3]),
+                     v_des=np.array([0.5, 0.0, 0.0]), duration=2.0)
+
+
+def _state(T=2):
+    """One sample, T steps: base at z = 0.4, rotated 0.2 rad about z, joints 0.7, known velocities."""
+    qpos = np.zeros((1, T, 7 + NU))
+    qpos[..., 0:3] = (1.5, 2.0, 0.4)
+    qpos[..., 3:7] = (np.cos(0.1), 0.0, 0.0, np.sin(0.1))
+    qpos[..., 7:] = 0.7
+    qvel = np.zeros((1, T, 6 + NU))
+    qvel[..., 0:3] = (1.0, 2.0, 0.0)
+    qvel[..., 3:6] = (0.0, 0.0, 3.0)
+    qvel[..., 6:] = 1.0
+    ctrl = np.full((1, T, NU), 0.6)
+    return qpos, qvel, ctrl
+
+
+def test_each_cost_term_on_a_hand_computed_state():
+    qpos, qvel, ctrl = _state()
+    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",))
+    touching = np.zeros((1, 2, 4, 1), bool)
+    touching[0, 0, [0, 2], 0] = True   # step 0: FL right, FR missing, RL wrong (swing), RR right
+    touching[0, 1, [0, 3], 0] = True   # step 1: all right
+    forbidden = np.array([[2, 1]])
+    weights = CostConfig(forbidden=0.5, running_scale=2.0)
+    c = evaluate(qpos, qvel, ctrl, touching, forbidden, np.array([False]), plan, _reference(), weights)
+    got = c.as_dict(0)
+    T, run = 2, 2.0
+    expected = {
+        "height": run * 5 * T * 0.1**2,
+        "orientation": run * 10 * T * 0.2**2,
+        "joints": run * 5 * T * NU * 0.2**2,
+        "lin_vel": run * T * (5 * 0.5**2 + 1 * 2.0**2),
+        "ang_vel": run * 1 * T * 9.0,
+        "joint_vel": run * 1e-2 * T * NU * 1.0,
+        "ctrl": run * 1e-2 * T * NU * 0.2**2,
+        # goal = start + v_des * duration = (2, 2, 0.3); p_T = (1.5, 2, 0.4)
+        "terminal_position": 200 * (0.5**2 + 0.1**2),
+        "terminal_orientation": 20 * 0.2**2,
+        "terminal_joints": 10 * NU * 0.2**2,
+        "contact": 7.5 * 2,
+        "forbidden": 0.5 * 3,
+    }
+    assert list(got) == list(TERMS)
+    for name, value in expected.items():
+        assert got[name] == pytest.approx(value, rel=1e-9), name
+    assert c.contact_errors[0] == 2
+    assert c.total[0] == pytest.approx(sum(expected.values()))
+
+
+def test_diverged_samples_cost_infinity():
+    qpos, qvel, ctrl = _state()
+    qpos = np.concatenate([qpos, qpos])
+    qvel = np.concatenate([qvel, qvel])
+    ctrl = np.concatenate([ctrl, ctrl])
+    qpos[1, 1, 0] = np.nan
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    c = evaluate(qpos, qvel, ctrl, np.ones((2, 2, 4, 1), bool), np.zeros((2, 2)), np.array([True, False]), plan,
+                 _reference(), CostConfig())
+    assert np.isinf(c.total).all()
+
+
+def test_contact_mismatch_uses_the_planned_patch():
+    plan = ContactPlan(np.array([[1, 0, -1, -1]]), ("floor", "wall"))
+    touching = np.zeros((1, 1, 4, 2), bool)
+    touching[0, 0, 0, 0] = True    # FL planned on wall, touches floor: wrong
+    touching[0, 0, 1, 0] = True    # FR planned on floor, touches floor: right
+    touching[0, 0, 3, 1] = True    # RR planned swing, touches wall: wrong
+    np.testing.assert_array_equal(contact_mismatch(touching, plan)[0, 0], [True, False, False, True])
+    np.testing.assert_array_equal(realized_patch(touching)[0, 0], [0, 0, -1, 1])
+
+
+def test_orientation_error_is_the_geodesic_angle():
+    half = 0.35
+    quats = np.array([[1.0, 0, 0, 0], [np.cos(half), np.sin(half), 0, 0], [-np.cos(half), 0, -np.sin(half), 0]])
+    np.testing.assert_allclose(orientation_error(quats), [0.0, 0.7, 0.7], atol=1e-7)

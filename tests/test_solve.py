@@ -1,0 +1,92 @@
+import json
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+import zoco
+from zoco import solver
+from zoco.cli import app
+
+runner = CliRunner()
+OUTPUTS = ("config.yaml", "plan.yaml", "trajectory.npz", "metrics.json", "history.csv", "contacts.png")
+
+
+@pytest.fixture(scope="module")
+def trot_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("trot")
+    result = runner.invoke(app, ["solve", "trot", "--samples", "64", "--iterations", "3", "--seed", "7",
+                                 "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_zoco_solve_trot_writes_every_output(trot_run):
+    for name in OUTPUTS:
+        assert (trot_run / name).stat().st_size > 0, name
+    metrics = json.loads((trot_run / "metrics.json").read_text())
+    for key in ("mean_contact_error", "distance_m", "wall_time_s", "rollouts_per_second", "cost_terms"):
+        assert key in metrics
+    assert 0 <= metrics["mean_contact_error"] <= 1
+    assert metrics["iterations"] == 3 and metrics["samples"] == 64
+    traj = np.load(trot_run / "trajectory.npz")
+    assert traj["qpos"].shape == (201, 19) and traj["ctrl"].shape == (200, 12)
+    assert traj["knots"].shape == (20, 12) and traj["realized_patch"].shape == (200, 4)
+    errors = (traj["realized_patch"] != traj["planned_patch"]).sum()
+    assert errors == metrics["contact_errors"]
+    history = (trot_run / "history.csv").read_text().splitlines()
+    assert len(history) == 4 and history[0].startswith("iteration,best_cost")
+    config = yaml.safe_load((trot_run / "config.yaml").read_text())
+    assert config["seed"] == 7 and config["cem"]["samples"] == 64 and config["gait"]["period"] == 0.5
+
+
+def test_saved_config_reproduces_the_run_bit_for_bit(trot_run, tmp_path):
+    result = runner.invoke(app, ["solve", "trot", "--config", str(trot_run / "config.yaml"), "--out", str(tmp_path),
+                                 "--quiet", "--threads", "1"])
+    assert result.exit_code == 0, result.output
+    first, again = np.load(trot_run / "trajectory.npz"), np.load(tmp_path / "trajectory.npz")
+    for key in ("qpos", "qvel", "ctrl", "knots", "realized_patch"):
+        np.testing.assert_array_equal(first[key], again[key])
+
+
+def test_python_api_matches_the_cli(trot_run):
+    result = zoco.solve("trot", samples=64, iterations=3, seed=7, progress=False)
+    np.testing.assert_array_equal(result.trajectory()["qpos"], np.load(trot_run / "trajectory.npz")["qpos"])
+
+
+def test_interrupt_keeps_the_best_result_so_far(tmp_path):
+    config = zoco.get_task("pronk").default_config().updated({"cem": {"samples": 32, "iterations": 50}})
+    problem = solver.build_problem(config)
+
+    def stop_after_two(record):
+        if record["iteration"] == 1:
+            raise KeyboardInterrupt
+
+    result = solver.run(problem, on_iteration=stop_after_two)
+    assert result.interrupted and result.iterations_done == 2
+    from zoco.outputs import write_result
+
+    metrics = write_result(result, tmp_path)
+    assert metrics["interrupted"] and (tmp_path / "trajectory.npz").exists()
+
+
+def test_bad_inputs_end_in_clear_errors(tmp_path):
+    unknown = runner.invoke(app, ["solve", "gallop", "--quiet"])
+    assert unknown.exit_code == 2 and "unknown task 'gallop'" in unknown.output
+    bad_config = tmp_path / "bad.yaml"
+    bad_config.write_text("cem:\n  samples: -4\n  elite_frac: 0.1\n")
+    res = runner.invoke(app, ["solve", "trot", "--config", str(bad_config), "--quiet"])
+    assert res.exit_code == 2
+    assert "cem.samples" in res.output and "cem.elite_frac" in res.output
+    bad_plan = tmp_path / "plan.yaml"
+    bad_plan.write_text("horizon: 200\nfeet: {FL: []}\n")
+    res = runner.invoke(app, ["solve", "trot", "--plan", str(bad_plan), "--quiet"])
+    assert res.exit_code == 2 and "missing ['FR', 'RL', 'RR']" in res.output
+
+
+def test_tasks_lists_the_gaits():
+    result = runner.invoke(app, ["tasks"])
+    assert result.exit_code == 0
+    for name in ("trot", "pronk", "bound"):
+        assert name in result.output
