@@ -43,6 +43,8 @@ def solve(
     threads: Optional[int] = typer.Option(None, "--threads", help="rollout threads [default: all cores]"),
     backend: Optional[str] = typer.Option(None, "--backend", help="rollout backend: cpu"),
     plan: Optional[Path] = typer.Option(None, "--plan", help="contact plan file (YAML/JSON) replacing the task's"),
+    contact_implicit: bool = typer.Option(False, "--contact-implicit",
+                                          help="the task's contact-implicit baseline (gap: w_C = 0, w_floor = 7.5)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
@@ -55,13 +57,16 @@ def solve(
             if changes.get("task", task) != task:
                 _fail(f"{config_file} is a config for task {changes['task']!r}, not {task!r}")
             config = config.updated(changes)
+        if contact_implicit:
+            config = tasks.contact_implicit(config)
         config = solver.apply_overrides(config, {
             "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "backend": backend,
             "plan_file": str(plan) if plan else None})
         problem = solver.build_problem(config)
     except (ConfigError, PlanError, ValueError) as err:
         _fail(str(err))
-    out = out or Path("runs") / f"{task}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    variant = "-implicit" if contact_implicit else ""
+    out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     console.print(f"[bold]{task}[/]: N={config.cem.samples} K={config.cem.iterations} seed={config.seed} "
                   f"backend={config.backend} -> {out}")
     display = None if quiet else outputs.ProgressDisplay(config)

@@ -34,19 +34,20 @@ if TYPE_CHECKING:
     from zoco.solver import SolveResult
 
 DEFAULTS: dict[str, float] = {
-    "gap_length": 0.75,
-    "wall_angle": 45.0,
-    "wall_distance": 0.24,
-    "wall_height": 0.25,
-    "wall_depth": 0.04,
+    "gap_length": 0.75,  # l_gap, start edge (x = 0) to goal edge
+    "wall_angle": 45.0,  # alpha, wall faces' inclination from horizontal (deg)
+    "wall_distance": 0.24,  # |y| where the faces cross the start platform's top height
+    "wall_height": 0.25,  # faces rise this far above the start platform's top
+    "wall_depth": 0.04,  # and reach this far below it
     "wall_thickness": 0.05,
-    "start_height": 0.4,
+    "start_height": 0.4,  # platform tops above the floor: the pit's depth
     "goal_height": 0.4,
-    "platform_length": 1.0,
-    "platform_width": 1.2,
-    "start_offset": 0.24,
+    "platform_length": 1.0,  # x extent of each platform
+    "platform_width": 1.2,  # y extent of each platform
+    "start_offset": 0.24,  # base's initial distance behind the start edge
 }
-"""Scene parameters (m, deg for `wall_angle`); see the module docstring."""
+"""Scene parameters (m; `wall_angle` in degrees). With these, a foot reaches a wall with ~22
+degrees of hip abduction and the base 3 cm below its standing height (tests/test_gap.py)."""
 
 PATCHES = ("start", "wall_left", "wall_right", "goal", "floor")
 

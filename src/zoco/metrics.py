@@ -6,12 +6,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from zoco import tasks
+
 if TYPE_CHECKING:
     from zoco.solver import SolveResult
 
 
 def summarize(result: "SolveResult") -> dict[str, Any]:
-    """Summary numbers of a solve (written to metrics.json)."""
+    """Summary numbers of a solve (written to metrics.json), plus the task's own outcome numbers."""
     p, b = result.problem, result.best
     traj = result.trajectory()
     n_ee = p.plan.patch.shape[1]
@@ -19,7 +21,7 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
     steps = result.iterations_done * p.config.cem.samples
     realized = traj["realized_patch"]
     names = p.compiled.patch_names
-    return {
+    summary = {
         "task": p.config.task,
         "mean_contact_error": b.contact_errors / (p.config.horizon * n_ee),
         "contact_errors": b.contact_errors,
@@ -40,3 +42,7 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},
         "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
     }
+    task_metrics = tasks.get_task(p.config.task).metrics
+    if task_metrics is not None:
+        summary.update(task_metrics(result))
+    return summary

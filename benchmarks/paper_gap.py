@@ -1,0 +1,85 @@
+"""Paper Section IV-C: contact-explicit vs contact-implicit on the gap task.
+
+For every seed, solves `gap` with its shipped contact plan (w_C = 7.5) and as the contact-implicit
+baseline (w_C = 0, floor contacts penalized with w_floor = 7.5), everything else equal, and prints
+one table row per run plus a summary per mode: goal reached, floor contacts, mean contact error
+(always measured against the shipped plan) and wall time. Each run's result directory (config,
+plan, trajectory, metrics, contact chart) goes under --out; the table also goes to
+--out/summary.md and the rows to --out/summary.json.
+
+Paper settings (the defaults) take many hours on a few CPU cores; a quick check:
+
+    python benchmarks/paper_gap.py --samples 128 --iterations 50 --seeds 0 1 --threads 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from zoco import outputs, solver, tasks
+from zoco.rollout.base import default_threads
+
+MODES = ("explicit", "implicit")
+
+
+def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path) -> dict:
+    config = tasks.get_task("gap").default_config()
+    if mode == "implicit":
+        config = tasks.contact_implicit(config)
+    config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
+                                             "threads": threads})
+    result = solver.run(solver.build_problem(config))
+    metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
+    return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
+        "goal_reached", "floor_contacts", "mean_contact_error", "wall_time_s", "forward_distance_m")}}
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| mode | seed | goal reached | floor contacts | mean contact error | forward distance (m) | wall time (s) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['mode']} | {r['seed']} | {'yes' if r['goal_reached'] else 'no'} | {r['floor_contacts']} | "
+                     f"{r['mean_contact_error']:.3f} | {r['forward_distance_m']:.2f} | {r['wall_time_s']:.1f} |")
+    for mode in MODES:
+        rs = [r for r in rows if r["mode"] == mode]
+        if not rs:
+            continue
+        err = np.array([r["mean_contact_error"] for r in rs])
+        lines.append(f"| **{mode}** | all {len(rs)} | {sum(r['goal_reached'] for r in rs)}/{len(rs)} | "
+                     f"{np.mean([r['floor_contacts'] for r in rs]):.1f} (mean) | {err.mean():.3f} +- {err.std():.3f} | "
+                     f"{np.mean([r['forward_distance_m'] for r in rs]):.2f} | "
+                     f"{np.mean([r['wall_time_s'] for r in rs]):.1f} (mean) |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--samples", "-n", type=int, default=1024, help="N, samples per iteration")
+    parser.add_argument("--iterations", "-k", type=int, default=1000, help="K, CEM iterations")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--threads", type=int, default=None, help="rollout threads [default: all cores]")
+    parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
+    parser.add_argument("--out", type=Path, default=Path("runs/paper_gap"))
+    args = parser.parse_args()
+
+    rows = []
+    for seed in args.seeds:
+        for mode in args.modes:
+            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out))
+            print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
+    machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
+    text = f"gap, N = {args.samples}, K = {args.iterations}, {machine}\n\n{table(rows)}\n"
+    print("\n" + text)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.md").write_text(text)
+    (args.out / "summary.json").write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,216 @@
+"""The gap task: scene geometry, wall contacts, the shipped plan, metrics and short end-to-end solves."""
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from scipy.optimize import least_squares
+from typer.testing import CliRunner
+
+from zoco import gap, robot, scene, solver, stance, tasks
+from zoco.cli import app
+from zoco.config import ConfigError
+from zoco.plan import ContactPlan
+
+runner = CliRunner()
+P = gap.DEFAULTS
+WALL_OF = {"FL": "wall_left", "RL": "wall_left", "FR": "wall_right", "RR": "wall_right"}
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    return scene.build(gap.gap_scene())
+
+
+def _data(compiled, qpos):
+    data = mujoco.MjData(compiled.model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(compiled.model, data)
+    return data
+
+
+def _face(compiled, data, wall, height=0.0):
+    """Point on the middle of `wall`'s upper face, `height` above the start platform, and the face normal."""
+    gid = compiled.patch_geoms[compiled.patch_names.index(wall)]
+    normal = data.geom_xmat[gid].reshape(3, 3)[:, 2]
+    side = 1.0 if wall == "wall_left" else -1.0
+    y = P["wall_distance"] + height / math.tan(math.radians(P["wall_angle"]))
+    return np.array([P["gap_length"] / 2, side * y, P["start_height"] + height]), normal
+
+
+def _found(compiled, data):
+    """`(n_ee, n_patches)` bool from the scene's found-contact sensors."""
+    return data.sensordata[compiled.foot_sensor_adr] > 0
+
+
+def test_patches_are_named_and_placed_as_specified(compiled):
+    sc = compiled.scene
+    assert sc.patch_names == gap.PATCHES and sc.start_patch == "start" and sc.robot_contact_patches == ("floor",)
+    start, goal = sc.patch("start"), sc.patch("goal")
+    assert start.pos[0] + start.size[0] == pytest.approx(0.0)  # start edge at x = 0
+    assert goal.pos[0] - goal.size[0] == pytest.approx(P["gap_length"])  # gap of l_gap
+    assert start.top_height() == pytest.approx(P["start_height"]) and goal.top_height() == pytest.approx(P["goal_height"])
+    data = _data(compiled, compiled.model.qpos0)
+    for wall, side in (("wall_left", 1.0), ("wall_right", -1.0)):
+        point, normal = _face(compiled, data, wall, height=0.1)
+        a = math.radians(P["wall_angle"])
+        np.testing.assert_allclose(normal, [0, -side * math.sin(a), math.cos(a)], atol=1e-9)  # faces the centre, 45 deg
+        gid = compiled.patch_geoms[compiled.patch_names.index(wall)]
+        centre, half = data.geom_xpos[gid], compiled.model.geom_size[gid]
+        assert (point - centre) @ normal == pytest.approx(half[2])  # the point lies on the upper face
+        assert centre[0] - half[0] == pytest.approx(0.0) and centre[0] + half[0] == pytest.approx(P["gap_length"])
+
+
+def test_a_foot_placed_on_each_wall_is_detected_on_that_wall_only(compiled):
+    for i, foot in enumerate(robot.FEET):
+        qpos = compiled.model.qpos0.copy()
+        qpos[7:] = robot.HOME_JOINTS
+        data = _data(compiled, qpos)
+        point, normal = _face(compiled, data, WALL_OF[foot], height=0.1)
+        # Shift the whole robot so this foot sphere sinks 1 mm into the face; the others stay in the air.
+        qpos[:3] += point + (robot.FOOT_RADIUS - 1e-3) * normal - data.geom_xpos[compiled.foot_geoms[i]]
+        data = _data(compiled, qpos)
+        expected = np.zeros((4, len(gap.PATCHES)), bool)
+        expected[i, compiled.patch_names.index(WALL_OF[foot])] = True
+        np.testing.assert_array_equal(_found(compiled, data), expected, err_msg=foot)
+        assert data.sensordata[compiled.robot_sensor_adr].sum() == 0  # nothing on the floor
+
+
+def test_robot_starts_on_start_near_its_edge_and_touches_the_floor_when_dropped(compiled):
+    st = stance.settle(compiled)
+    data = mujoco.MjData(compiled.model)
+    mujoco.mj_setState(compiled.model, data, st.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.mj_forward(compiled.model, data)
+    found = _found(compiled, data)
+    assert found[:, 0].all() and not found[:, 1:].any()  # every foot on start and nothing else
+    front_x = data.geom_xpos[compiled.foot_geoms[:2], 0]
+    assert np.all((-0.1 < front_x) & (front_x < -robot.FOOT_RADIUS))
+    assert st.height == pytest.approx(P["start_height"] + 0.28, abs=0.02)
+    data.qpos[:3] = (P["gap_length"] / 2, 0.0, 0.2)  # in the pit, feet through the floor
+    mujoco.mj_forward(compiled.model, data)
+    assert found.shape == (4, 5) and _found(compiled, data)[:, 4].all()
+    assert data.sensordata[compiled.robot_sensor_adr].sum() == 4  # the four calves (feet's bodies)
+
+
+def _feet_on_walls_pose(compiled, base_z):
+    """Joint angles (IK) putting each foot on its wall, base level at (l_gap / 2, 0, base_z)."""
+    model = compiled.model
+    data = mujoco.MjData(model)
+    data.qpos[:7] = (P["gap_length"] / 2, 0, base_z, 1, 0, 0, 0)
+    mujoco.mj_kinematics(model, data)
+    targets = []
+    for i, foot in enumerate(robot.FEET):
+        point, normal = _face(compiled, _data(compiled, model.qpos0), WALL_OF[foot])
+        point[0] = data.xpos[model.body(f"{foot}_thigh").id, 0]
+        targets.append(point + robot.FOOT_RADIUS * normal)
+
+    def residual(q):
+        data.qpos[7:] = q
+        mujoco.mj_kinematics(model, data)
+        return (data.geom_xpos[compiled.foot_geoms] - targets).ravel()
+
+    fit = least_squares(residual, robot.HOME_JOINTS, bounds=(model.jnt_range[1:, 0], model.jnt_range[1:, 1]))
+    return data.qpos.copy(), np.abs(fit.fun).max()
+
+
+def test_the_walls_are_within_reach_and_carry_the_robot(compiled):
+    # Base 0.25 m above the platforms, 3 cm below the settled stance: each foot reaches its wall.
+    qpos, error = _feet_on_walls_pose(compiled, P["start_height"] + 0.25)
+    assert error < 1e-4
+    hips = qpos[7::3]
+    assert np.all(np.abs(hips) < 0.6)  # ~22 degrees of abduction, far inside the +-60 degree range
+    model = compiled.model
+    data = _data(compiled, qpos)
+    ctrl = qpos[7:].copy()
+    for _ in range(100):  # hold the pose 1 s, integral action on the targets as in the stance settle
+        data.ctrl[:] = ctrl
+        mujoco.mj_step(model, data)
+        ctrl += 0.01 * (qpos[7:] - data.qpos[7:])
+    assert data.qpos[2] > P["start_height"] + 0.15
+    found = _found(compiled, data)
+    for i, foot in enumerate(robot.FEET):
+        assert found[i, compiled.patch_names.index(WALL_OF[foot])], foot
+    assert data.sensordata[compiled.robot_sensor_adr].sum() == 0
+
+
+def test_shipped_plan_validates_and_crosses_from_start_to_goal_on_the_walls():
+    config = tasks.get_task("gap").default_config()
+    sc = gap.gap_scene(**config.scene_params)
+    plan = tasks.contact_plan(config, sc)  # validates patches, horizon and dt against the scene
+    assert plan.horizon == 200 and plan.dt == 0.01 and plan.patch_names == gap.PATCHES
+    names = np.array([*gap.PATCHES, "swing"])[plan.patch]
+    assert (names[0] == "start").all() and (names[-1] == "goal").all()
+    assert "floor" not in names
+    for i, foot in enumerate(robot.FEET):
+        used = [n for k, n in enumerate(names[:, i]) if n != "swing" and (k == 0 or names[k - 1, i] != n)]
+        assert used[0] == "start" and used[-1] == "goal" and WALL_OF[foot] in used, (foot, used)
+        other = "wall_right" if WALL_OF[foot] == "wall_left" else "wall_left"
+        assert other not in used
+    assert ContactPlan.load(gap.plan_path()).patch_names == ("start", "wall_left", "wall_right", "goal")
+
+
+def test_default_and_contact_implicit_configs():
+    config = tasks.get_task("gap").default_config()
+    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.5, 0, 0)
+    assert config.cost.contact == 7.5 and config.cost.forbidden == 0 and config.scene_params == P
+    implicit = tasks.contact_implicit(config)
+    assert implicit.cost.contact == 0 and implicit.cost.forbidden == 7.5 and implicit.cost.forbidden_patches == ["floor"]
+    unchanged = implicit.updated({"cost": {"contact": 7.5, "forbidden": 0.0, "forbidden_patches": []}})
+    assert unchanged == config  # nothing else differs
+    with pytest.raises(ConfigError, match="no contact-implicit"):
+        tasks.contact_implicit(tasks.get_task("trot").default_config())
+
+
+def test_scene_params_are_checked():
+    assert gap.gap_scene(gap_length=0.5).patch("goal").pos[0] == pytest.approx(0.5 + P["platform_length"] / 2)
+    with pytest.raises(ConfigError, match="unknown scene_params"):
+        gap.gap_scene(gap=0.5)
+    with pytest.raises(ConfigError, match="wall_angle"):
+        gap.gap_scene(wall_angle=0)
+    with pytest.raises(ConfigError, match="centre line"):
+        gap.gap_scene(wall_distance=0.03)
+
+
+def test_metrics_goal_reached_and_floor_contacts():
+    problem = solver.build_problem(tasks.get_task("gap").default_config().updated({"cem": {"samples": 2}}))
+    T, nu = problem.config.horizon, problem.model.nu
+    qpos = np.tile(problem.stance.state[1:1 + problem.model.nq], (T, 1))
+    qpos[-1, 0] = P["gap_length"] + 0.3  # base over goal
+    touching = np.zeros((T, 4, 5), bool)
+    touching[-1, :, gap.PATCHES.index("goal")] = True
+    robot_contacts = np.zeros((T, 1), int)
+    robot_contacts[10:13, 0] = 2  # two bodies on the floor for three steps
+    best = solver.Best(0.0, np.zeros((problem.config.knots, nu)), np.zeros((T, nu)), qpos,
+                       np.zeros((T, problem.model.nv)), touching, robot_contacts)
+    result = solver.SolveResult(problem, best, [], 1.0, 1.0, 1, False)
+    m = gap.metrics(result)
+    assert m == {"goal_reached": True, "base_over_goal": True, "feet_on_goal_at_end": True, "floor_contacts": 6}
+    touching[-1, 3] = False  # RR lifted at the end
+    assert not gap.metrics(result)["goal_reached"]
+
+
+@pytest.mark.parametrize("implicit", [False, True])
+def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
+    args = ["solve", "gap", "-n", "16", "-k", "2", "--threads", "1", "--quiet", "--out", str(tmp_path)]
+    result = runner.invoke(app, args + (["--contact-implicit"] if implicit else []))
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("goal_reached", "floor_contacts", "mean_contact_error", "patch_contacts"):
+        assert key in metrics
+    assert set(metrics["patch_contacts"]) == set(gap.PATCHES)
+    assert metrics["iterations"] == 2 and 0 <= metrics["mean_contact_error"] <= 1
+    config = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert config["cost"]["contact"] == (0.0 if implicit else 7.5)
+    assert config["cost"]["forbidden"] == (7.5 if implicit else 0.0)
+    assert (tmp_path / "contacts.png").stat().st_size > 0
+    # The contact error is measured against the plan in both modes; only its weight differs.
+    if implicit:
+        assert metrics["cost_terms"]["contact"] == 0.0
+
+
+def test_contact_implicit_is_refused_for_a_task_without_one(tmp_path):
+    result = runner.invoke(app, ["solve", "trot", "--contact-implicit", "-n", "4", "-k", "1", "--out", str(tmp_path)])
+    assert result.exit_code == 2 and "no contact-implicit" in result.output
