@@ -46,6 +46,7 @@ def solve(
     contact_implicit: bool = typer.Option(False, "--contact-implicit",
                                           help="the task's contact-implicit baseline (gap: w_C = 0, w_floor = 7.5)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+    render_after: bool = typer.Option(False, "--render", help="then render video, snapshots and convergence plot"),
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
     from zoco import outputs, solver, tasks
@@ -82,9 +83,79 @@ def solve(
                   f"cost {summary['final_cost']:.1f}  {summary['wall_time_s']:.1f} s  "
                   f"{summary['rollouts_per_second']:.0f} rollouts/s")
     console.print(f"results in {out}")
+    if render_after:
+        _render_dir(out)
     if result.interrupted:
         console.print(f"[yellow]interrupted after {result.iterations_done} iterations; best result so far saved[/]")
         raise typer.Exit(130)
+
+
+def _render_dir(directory: Path, width: int = 640, height: int = 480, fps: float = 30.0, snapshots: int = 6,
+                video: bool = True) -> None:
+    from zoco import render
+
+    try:
+        summary = render.render_result(directory, render.RenderOptions(width, height, fps, snapshots), video=video)
+    except (render.RenderingUnavailable, FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    if "video_skipped" in summary:
+        console.print(f"[yellow]{summary['video_skipped']}[/]")
+    if "video" in summary:
+        v = summary["video"]
+        console.print(f"video.mp4: {v['frames']} frames {width}x{height} at {fps:g} fps, "
+                      f"{v['render_ms_per_frame']:.0f} ms/frame drawing, {v['total_s']:.1f} s in all "
+                      f"(MUJOCO_GL={summary['backend']})")
+    console.print(f"wrote {', '.join(summary['files'])} in {directory}")
+
+
+@app.command("render")
+def render_command(
+    directory: Path = typer.Argument(..., help="result directory of `zoco solve`"),
+    width: int = typer.Option(640, "--width", help="video width (pixels, even)"),
+    height: int = typer.Option(480, "--height", help="video height (pixels, even)"),
+    fps: float = typer.Option(30.0, "--fps", help="video frame rate (real time)"),
+    snapshots: int = typer.Option(6, "--snapshots", help="frames in snapshots.png"),
+    video: bool = typer.Option(True, "--video/--no-video", help="write video.mp4 (needs the video extra)"),
+) -> None:
+    """Write video.mp4, snapshots.png and convergence.png into DIRECTORY (offscreen, no GPU needed)."""
+    _render_dir(directory, width, height, fps, snapshots, video)
+
+
+@app.command()
+def view(
+    directory: Path = typer.Argument(..., help="result directory of `zoco solve`"),
+    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (no authentication: keep it local)"),
+    port: int = typer.Option(8765, "--port", help="port (0: any free one)"),
+    native: bool = typer.Option(False, "--native", help="MuJoCo's native viewer instead (needs a display)"),
+    browser: bool = typer.Option(True, "--browser/--no-browser", help="open the page in a browser"),
+) -> None:
+    """Replay DIRECTORY in the browser (play/pause, time slider), or with --native in MuJoCo's viewer."""
+    from zoco import render, viewer
+
+    try:
+        if native:
+            viewer.native(directory)
+        else:
+            viewer.serve(directory, host, port, open_browser=browser, log=console.print)
+    except (render.RenderingUnavailable, FileNotFoundError, RuntimeError, OSError) as err:
+        _fail(str(err))
+
+
+@app.command()
+def report(
+    directory: Path = typer.Argument(..., help="result directory of `zoco solve`"),
+    render_missing: bool = typer.Option(True, "--render/--no-render",
+                                        help="render missing video and figures first"),
+) -> None:
+    """Write DIRECTORY/report.html: metrics, figures and video in one file that opens without a server."""
+    from zoco import render
+    from zoco.report import write_report
+
+    try:
+        path = write_report(directory, render_missing, log=lambda m: console.print(f"[yellow]{m}[/]"))
+    except (render.RenderingUnavailable, FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ translucent halo, green where the foot is on the planned patch and red where it 
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import os
 import subprocess
@@ -27,7 +28,6 @@ import numpy as np
 import yaml
 
 from zoco.config import SolveConfig
-from zoco.robot import FEET
 
 CONTACT_RGBA = (1.0, 0.5, 0.05, 1.0)
 AIR_RGBA = (0.12, 0.12, 0.14, 1.0)
@@ -41,6 +41,7 @@ _FOOT_DRAW_RADIUS = 0.026
 _HALO_RADIUS = 0.05
 _GRID_SPACING = 0.25
 _GRID_REACH = 3.0
+_LOOKAT_BELOW_BASE = 0.08
 _GL_BACKENDS = ("egl", "osmesa")
 _PROBE = ("import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); "
           "mujoco.MjrContext(mujoco.MjModel.from_xml_string('<mujoco/>'), mujoco.mjtFontScale.mjFONTSCALE_100)")
@@ -97,7 +98,8 @@ def choose_gl_backend() -> str:
     raise RenderingUnavailable(
         f"no OpenGL backend can render offscreen ({tried}). Install Mesa's EGL "
         "(Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) or OSMesa (apt-get install libosmesa6), "
-        "or set MUJOCO_GL=glfw where a display exists.")
+        "or set MUJOCO_GL=glfw where a display exists."
+        + (" MUJOCO_GL is set: unset it to let zoco try egl and osmesa." if requested else ""))
 
 
 def _gl_context_class(backend: str):
@@ -258,39 +260,27 @@ class FrameState:
     planned: np.ndarray
 
 
-class Replay:
-    """Interpolates a trajectory at arbitrary times and draws its frames.
+class Motion:
+    """A trajectory at arbitrary times: states and the follow camera's target.
 
     Args:
         result: a loaded result.
-        width, height: frame size (even numbers, for the video encoder).
     """
 
-    def __init__(self, result: LoadedResult, width: int = 640, height: int = 480, backend: str | None = None):
-        if width % 2 or height % 2 or width < 16 or height < 16:
-            raise ValueError(f"frame size must be even and at least 16, got {width}x{height}")
-        self.result = result
-        self.width, self.height = width, height
-        self.model = result.model
-        self.data = mujoco.MjData(self.model)
-        self.renderer = Renderer(self.model, width, height, backend)
-        self.compiled = result.problem.compiled
-        traj = result.traj
-        self._qpos = traj["qpos"]
-        self._realized = traj["realized_patch"]
-        self._planned = traj["planned_patch"]
-        self._lookat = _smoothed_xy(self._qpos[:, :2], window=max(1, int(round(0.3 / result.dt))))
-        self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.camera.distance = 1.3
-        self.camera.azimuth = 120.0
-        self.camera.elevation = -25.0
+    def __init__(self, result: LoadedResult):
+        self.dt = result.dt
+        self.duration = result.duration
+        self._qpos = result.traj["qpos"]
+        self._realized = result.traj["realized_patch"]
+        self._planned = result.traj["planned_patch"]
+        self._lookat = _smoothed(self._qpos[:, :3], window=max(1, int(round(0.3 / self.dt))))
+        self._lookat[:, 2] -= _LOOKAT_BELOW_BASE
 
     def state(self, t: float) -> FrameState:
         """The state at time `t` (s): positions interpolated linearly, the base quaternion
         normalized, contact flags of the nearest step."""
-        dt, n = self.result.dt, self._qpos.shape[0]
-        s = float(np.clip(t / dt, 0, n - 1))
+        n = self._qpos.shape[0]
+        s = float(np.clip(t / self.dt, 0, n - 1))
         i = min(int(np.floor(s)), n - 2)
         w = s - i
         q = (1 - w) * self._qpos[i] + w * self._qpos[i + 1]
@@ -299,39 +289,52 @@ class Replay:
         return FrameState(t, q, self._realized[k], self._planned[k])
 
     def lookat(self, t: float) -> np.ndarray:
-        """`(3,)` follow-camera target: the smoothed base position in the plane at 0.2 m height."""
-        s = np.clip(t / self.result.dt, 0, self._lookat.shape[0] - 1)
-        x = np.interp(s, np.arange(self._lookat.shape[0]), self._lookat[:, 0])
-        y = np.interp(s, np.arange(self._lookat.shape[0]), self._lookat[:, 1])
-        return np.array([x, y, 0.2])
+        """`(3,)` follow-camera target: the base position averaged over +-0.3 s, a little lower."""
+        steps = np.arange(self._lookat.shape[0])
+        s = np.clip(t / self.dt, 0, steps[-1])
+        return np.array([np.interp(s, steps, self._lookat[:, i]) for i in range(3)])
 
-    def frame(self, t: float, width: int | None = None, height: int | None = None) -> np.ndarray:
-        """`(height, width, 3)` uint8 frame at time `t` with the follow camera."""
-        st = self.state(t)
+
+class Replay:
+    """Draws frames of a result with the follow camera and the contact markers.
+
+    Args:
+        result: a loaded result.
+        width, height: frame size (even numbers, for the video encoder).
+        backend: GL backend; default `choose_gl_backend()`.
+    """
+
+    def __init__(self, result: LoadedResult, width: int = 640, height: int = 480, backend: str | None = None):
+        if width % 2 or height % 2 or width < 16 or height < 16:
+            raise ValueError(f"frame size must be even and at least 16, got {width}x{height}")
+        self.result = result
+        self.width, self.height = width, height
+        self.motion = Motion(result)
+        self.model = result.model
+        self.data = mujoco.MjData(self.model)
+        self.renderer = Renderer(self.model, width, height, backend)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 1.3
+        self.camera.azimuth = 120.0
+        self.camera.elevation = -25.0
+
+    def state(self, t: float) -> FrameState:
+        return self.motion.state(t)
+
+    def frame(self, t: float) -> np.ndarray:
+        """`(height, width, 3)` uint8 frame at time `t` (s)."""
+        st = self.motion.state(t)
         self.data.qpos[:] = st.qpos
         mujoco.mj_forward(self.model, self.data)
-        self.camera.lookat[:] = self.lookat(t)
-        return self.renderer.render(self.data, self.camera, width or self.width, height or self.height,
-                                    decorate=lambda scn: self._decorate(scn, st))
+        self.camera.lookat[:] = self.motion.lookat(t)
+        compiled = self.result.problem.compiled
 
-    def _decorate(self, scn: mujoco.MjvScene, st: FrameState) -> None:
-        c, d = self.compiled, self.data
-        base = d.qpos[:3]
-        for j, patch in enumerate(c.scene.patches):
-            if patch.kind == "plane":
-                g = int(c.patch_geoms[j])
-                _add_grid(scn, d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), patch.size[:2], base,
-                          rgba=(*(0.72 * np.asarray(patch.rgba[:3])), 1.0))
-        eye = np.eye(3).ravel()
-        for e, g in enumerate(c.foot_geoms):
-            pos = d.geom_xpos[int(g)]
-            in_contact = st.realized[e] >= 0
-            _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, [_FOOT_DRAW_RADIUS] * 3, pos, eye,
-                      CONTACT_RGBA if in_contact else AIR_RGBA)
-            if st.planned[e] >= 0:
-                met = st.realized[e] == st.planned[e]
-                _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, [_HALO_RADIUS] * 3, pos, eye,
-                          PLAN_MET_RGBA if met else PLAN_MISSED_RGBA)
+        def decorate(scn: mujoco.MjvScene) -> None:
+            add_patch_grids(scn, compiled, self.data, self.data.qpos[:3])
+            add_foot_markers(scn, compiled, self.data, st)
+
+        return self.renderer.render(self.data, self.camera, self.width, self.height, decorate)
 
     def close(self) -> None:
         self.renderer.close()
@@ -343,11 +346,33 @@ class Replay:
         self.close()
 
 
-def _smoothed_xy(xy: np.ndarray, window: int) -> np.ndarray:
-    """`(n, 2)` centred moving average of `xy` `(n, 2)`, edges padded with the end values."""
-    padded = np.pad(xy, ((window, window), (0, 0)), mode="edge")
+def add_foot_markers(scn: mujoco.MjvScene, compiled, data: mujoco.MjData, st: FrameState) -> None:
+    """Add each foot (orange in contact, dark in the air) and, where contact is planned, its halo
+    (green if on the planned patch, red if not) to `scn`."""
+    eye = np.eye(3).ravel()
+    for e, g in enumerate(compiled.foot_geoms):
+        pos = data.geom_xpos[int(g)]
+        _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, [_FOOT_DRAW_RADIUS] * 3, pos, eye,
+                  CONTACT_RGBA if st.realized[e] >= 0 else AIR_RGBA)
+        if st.planned[e] >= 0:
+            _add_geom(scn, mujoco.mjtGeom.mjGEOM_SPHERE, [_HALO_RADIUS] * 3, pos, eye,
+                      PLAN_MET_RGBA if st.realized[e] == st.planned[e] else PLAN_MISSED_RGBA)
+
+
+def add_patch_grids(scn: mujoco.MjvScene, compiled, data: mujoco.MjData, center: np.ndarray) -> None:
+    """Add grid lines on the scene's plane patches near `center` `(3,)` to `scn`."""
+    for j, patch in enumerate(compiled.scene.patches):
+        if patch.kind == "plane":
+            g = int(compiled.patch_geoms[j])
+            _add_grid(scn, data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), patch.size[:2], center,
+                      rgba=(*(0.72 * np.asarray(patch.rgba[:3])), 1.0))
+
+
+def _smoothed(x: np.ndarray, window: int) -> np.ndarray:
+    """`(n, d)` centred moving average of `x` `(n, d)` over 2 `window` + 1 rows, edges padded."""
+    padded = np.pad(x, ((window, window), (0, 0)), mode="edge")
     kernel = np.ones(2 * window + 1) / (2 * window + 1)
-    return np.stack([np.convolve(padded[:, i], kernel, mode="valid") for i in range(2)], axis=1)
+    return np.stack([np.convolve(padded[:, i], kernel, mode="valid") for i in range(x.shape[1])], axis=1)
 
 
 def _add_geom(scn: mujoco.MjvScene, kind, size, pos, mat, rgba) -> mujoco.MjvGeom | None:
@@ -401,6 +426,7 @@ class RenderOptions:
     samples: int = 0
 
 
+@functools.lru_cache(maxsize=8)
 def _font(size: int):
     import matplotlib
     from PIL import ImageFont
