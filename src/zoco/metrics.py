@@ -36,7 +36,7 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "samples": p.config.cem.samples,
         "interrupted": result.interrupted,
         "wall_time_s": result.wall_time_s,
-        "rollout_time_s": result.rollout_time_s,
+        "stage_time_s": result.stage_time_s,
         "rollouts_per_second": steps / result.wall_time_s,
         "steps_per_second": steps * p.config.horizon / result.wall_time_s,
         "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},

@@ -85,7 +85,7 @@ class SolveResult:
     best: Best
     history: list[dict[str, float]]
     wall_time_s: float
-    rollout_time_s: float
+    stage_time_s: dict[str, float]
     iterations_done: int
     interrupted: bool
 
@@ -116,6 +116,9 @@ class SolveResult:
 
 
 ProgressCallback = Callable[[dict[str, float]], None]
+STAGES = ("sample", "spline", "stepping", "contact_extraction", "cost", "update")
+"""Stages of one CEM iteration timed in `SolveResult.stage_time_s` (stepping: the backend's
+simulation call alone; contact_extraction: the rest of the backend's rollout)."""
 
 
 def run(problem: Problem, backend: RolloutBackend | None = None,
@@ -136,37 +139,45 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     best = Best()
     history: list[dict[str, float]] = []
     pairs = config.horizon * problem.plan.patch.shape[1]
-    start = time.perf_counter()
-    rollout_time = 0.0
+    stage_time = dict.fromkeys(STAGES, 0.0)
+    clock = time.perf_counter
+    start = clock()
     interrupted = False
     done = 0
     try:
         for k in range(c.iterations):
+            t0 = clock()
             cem.sample(dist, c.samples, rng, c.include_mean, out=knots)
+            t1 = clock()
             problem.controls.to_ctrl(knots, out=ctrl)
-            t0 = time.perf_counter()
+            t2 = clock()
+            stepping_before = backend.stepping_time
             result = backend.rollout(ctrl)
-            rollout_time += time.perf_counter() - t0
+            t3 = clock()
             forbidden = _forbidden_contacts(problem, result.robot_contacts)
             scores = cost.evaluate(result.qpos, result.qvel, ctrl, result.touching, forbidden,
                                    result.diverged, problem.plan, problem.reference, config.cost)
+            t4 = clock()
             i = int(np.argmin(scores.total))
             if scores.total[i] < best.cost:
                 best = Best(float(scores.total[i]), knots[i].copy(), ctrl[i].copy(), result.qpos[i].copy(),
                             result.qvel[i].copy(), result.touching[i].copy(), result.robot_contacts[i].copy(),
                             scores.as_dict(i), int(scores.contact_errors[i]), k)
             dist = cem.update(dist, knots, scores.total, c)
+            t5 = clock()
+            stepping = backend.stepping_time - stepping_before
+            for name, dt in zip(STAGES, (t1 - t0, t2 - t1, stepping, t3 - t2 - stepping, t4 - t3, t5 - t4)):
+                stage_time[name] += dt
             done = k + 1
-            finite = np.isfinite(scores.total)
             record = {
                 "iteration": k,
                 "best_cost": best.cost,
                 "iteration_best_cost": float(scores.total[i]),
                 "mean_contact_error": best.contact_errors / pairs,
                 "iteration_mean_contact_error": float(scores.contact_errors[i]) / pairs,
-                "diverged": int((~finite).sum()),
+                "diverged": int(np.count_nonzero(~np.isfinite(scores.total))),
                 "mean_std": float(np.sqrt(dist.var).mean()),
-                "elapsed_s": time.perf_counter() - start,
+                "elapsed_s": clock() - start,
             }
             history.append(record)
             if on_iteration is not None:
@@ -178,7 +189,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             backend.close()
     if best.knots is None:
         raise KeyboardInterrupt("interrupted before the first iteration finished")
-    return SolveResult(problem, best, history, time.perf_counter() - start, rollout_time, done, interrupted)
+    return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted)
 
 
 def _forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:

@@ -44,6 +44,8 @@ class RolloutBackend(abc.ABC):
     """
 
     name: str = "base"
+    stepping_time: float = 0.0
+    """Seconds spent in the simulator call itself, accumulated over `rollout` calls."""
 
     def __init__(self, compiled: CompiledScene, stance: Stance, horizon: int, threads: int | None = None):
         self.compiled = compiled

@@ -11,6 +11,8 @@ T + 1 steps (the last control repeated) and pairs state row t with sensor row t 
 
 from __future__ import annotations
 
+import time
+
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
@@ -50,11 +52,13 @@ class CpuRollout(RolloutBackend):
         self._allocate(n)
         self._control[:, :horizon] = ctrl
         self._control[:, horizon] = ctrl[:, -1]
+        start = time.perf_counter()
         self._pool.rollout(
             [self._model] * n, self._datas, self._initial, self._control,
             control_spec=mujoco.mjtState.mjSTATE_CTRL.value, skip_checks=True, nstep=horizon + 1,
             initial_warmstart=self._warmstart, state=self._state, sensordata=self._sensordata,
         )
+        self.stepping_time += time.perf_counter() - start
         return self._unpack(horizon)
 
     def _unpack(self, horizon: int) -> RolloutResult:

@@ -1,0 +1,121 @@
+"""How close a zoco CEM iteration comes to MuJoCo's own stepping speed.
+
+In one run, for the same model, N, T and thread count:
+  (a) MuJoCo stepping alone: `mujoco.rollout` of the same controls, from the same state, with
+      no sensors and nothing done with the output;
+  (b) full zoco CEM iterations (sample, spline, rollout, contact extraction, cost, update),
+and prints both in steps/s, their ratio, and (b)'s breakdown by stage. Then a scaling table
+over N and T: time per iteration, steps/s and peak memory of the rollout buffers (tracemalloc
+sees numpy's allocations). The last line is ``ratio <value>`` for N = 1024, T = 200.
+
+    python benchmarks/throughput.py [--threads 2] [--iterations 3] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import tracemalloc
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+import zoco
+from zoco import solver
+from zoco.rollout.base import default_threads
+from zoco.stance import STATE_SPEC
+
+
+def _config(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
+    changes = {"cem": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads,
+               "knots": min(20, horizon)}
+    if model:
+        changes["model"] = model
+    return zoco.get_task(task).default_config().updated(changes)
+
+
+def zoco_iterations(problem: solver.Problem) -> solver.SolveResult:
+    return solver.run(problem)
+
+
+def stepping_alone(problem: solver.Problem, ctrl: np.ndarray, threads: int, repeats: int) -> float:
+    """Best-of-`repeats` seconds for MuJoCo to step `ctrl (N, T, nu)` with sensors disabled."""
+    model = problem.model
+    saved = model.opt.disableflags
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    n, horizon, _ = ctrl.shape
+    initial = np.tile(problem.stance.state, (n, 1))
+    warmstart = np.tile(problem.stance.warmstart, (n, 1))
+    state = np.empty((n, horizon, mujoco.mj_stateSize(model, STATE_SPEC)))
+    sensordata = np.empty((n, horizon, model.nsensordata))
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    best = np.inf
+    try:
+        with mj_rollout.Rollout(nthread=threads) as pool:
+            for _ in range(repeats):
+                start = time.perf_counter()
+                pool.rollout([model] * n, datas, initial, ctrl, skip_checks=True, nstep=horizon,
+                             control_spec=mujoco.mjtState.mjSTATE_CTRL.value, initial_warmstart=warmstart,
+                             state=state, sensordata=sensordata)
+                best = min(best, time.perf_counter() - start)
+    finally:
+        model.opt.disableflags = saved
+    return best
+
+
+def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> np.ndarray:
+    """Controls like those of a first CEM iteration: `(N, T, nu)`."""
+    c = problem.config.cem
+    rng = np.random.default_rng(seed)
+    mean = problem.controls.normalize(problem.stance.ctrl)
+    knots = np.clip(mean + c.init_std * rng.standard_normal((n, problem.config.knots, len(mean))), -1, 1)
+    return problem.controls.to_ctrl(knots)
+
+
+def compare(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
+    """(a) and (b) side by side; returns (steps/s a, steps/s b, stage times of b)."""
+    problem = solver.build_problem(_config(task, n, horizon, iterations, threads, model))
+    ctrl = representative_controls(problem, n)
+    result = zoco_iterations(problem)
+    per_iteration = result.wall_time_s / result.iterations_done
+    stepping = stepping_alone(problem, ctrl, threads, repeats=iterations)
+    return n * horizon / stepping, n * horizon / per_iteration, result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", default="trot")
+    parser.add_argument("--threads", type=int, default=default_threads())
+    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="smaller scaling table")
+    args = parser.parse_args()
+
+    print(f"task {args.task}, {args.threads} threads, MuJoCo {mujoco.__version__}")
+    a, b, result = compare(args.task, 1024, 200, args.iterations, args.threads)
+    total = sum(result.stage_time_s.values())
+    print(f"(a) MuJoCo stepping alone : {a:10.0f} steps/s")
+    print(f"(b) zoco CEM iteration    : {b:10.0f} steps/s   ({1024 * 200 / b:.2f} s per iteration)")
+    print("breakdown of (b):")
+    for name, seconds in result.stage_time_s.items():
+        print(f"  {name:20s} {1000 * seconds / result.iterations_done:9.1f} ms  {100 * seconds / total:5.1f} %")
+    ratio = b / a
+
+    sizes = [64, 256, 1024] if args.quick else [64, 256, 1024, 4096]
+    horizons = [50, 200] if args.quick else [50, 200, 400]
+    print("\nscaling (zoco iteration):")
+    print(f"{'N':>6} {'T':>5} {'s/iter':>8} {'steps/s':>10} {'peak MB':>9}")
+    for horizon in horizons:
+        for n in sizes:
+            problem = solver.build_problem(_config(args.task, n, horizon, 1, args.threads))
+            tracemalloc.start()
+            res = zoco_iterations(problem)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            print(f"{n:6d} {horizon:5d} {res.wall_time_s:8.3f} {n * horizon / res.wall_time_s:10.0f} "
+                  f"{peak / 2**20:9.1f}")
+    print(f"\nratio {ratio:.3f}")
+
+
+if __name__ == "__main__":
+    main()
