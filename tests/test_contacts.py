@@ -73,3 +73,18 @@ def test_an_unstable_rollout_is_flagged_not_raised(flat):
     finally:
         model.opt.timestep = timestep
     assert result.diverged[1]
+
+
+def test_drawing_shapes_change_no_physics(flat):
+    from zoco import scene, stance as stances
+
+    compiled, stance = flat
+    drawn = scene.build(scene.flat_scene(), robot.RobotOptions(visual=True))
+    assert drawn.model.ngeom > compiled.model.ngeom
+    drawn_stance = stances.settle(drawn)
+    np.testing.assert_array_equal(drawn_stance.state, stance.state)
+    ctrl = _hold(stance, 20)
+    ctrl[0, :, 2] -= 0.4
+    with create_backend("cpu", compiled, stance, 20, threads=1) as lean, \
+            create_backend("cpu", drawn, drawn_stance, 20, threads=1) as full:
+        np.testing.assert_array_equal(lean.rollout(ctrl).qpos, full.rollout(ctrl).qpos)

@@ -225,7 +225,7 @@ def load_result(path: str | Path) -> LoadedResult:
     with np.load(path / "trajectory.npz") as npz:
         traj = {k: npz[k] for k in npz.files}
     metrics = json.loads((path / "metrics.json").read_text()) if (path / "metrics.json").is_file() else {}
-    return LoadedResult(path, config, build_problem(config), traj, metrics, read_history(path / "history.csv"))
+    return LoadedResult(path, config, build_problem(config, visual=True), traj, metrics, read_history(path / "history.csv"))
 
 
 def read_history(path: Path) -> list[dict[str, float]]:

@@ -9,8 +9,8 @@ Collision model: only the robot's primitives collide with the world, never with 
 contact plan is about robot-world contacts; self-collision only costs time). Which robot geoms
 collide is a `RobotOptions.collision` choice:
 
-- ``"feet_base"`` (default): the four foot spheres and the trunk box. Feet are what the plan is
-  about; the trunk catches falls. Thighs, hips and calves never touch the floor in a settled stance.
+- ``"feet_base"`` (default): the four foot spheres and the trunk sphere. Feet are what the plan
+  is about; the trunk catches falls. Thighs, hips and calves never touch the floor in a settled stance.
 - ``"feet_base_calves"``: adds the calf spheres (useful in cluttered scenes such as walls).
 - ``"full"``: every collision sphere of the description (trunk, head, hips, thighs, calves, feet).
 """
@@ -95,11 +95,13 @@ class RobotOptions:
         foot_condim: contact dimensionality of the feet (3: sliding friction; 6: adds torsional
             and rolling friction as in the reference description).
         foot_friction: sliding friction coefficient of the feet.
+        visual: add drawing-only link shapes (for rendering; the physics is the same without them).
     """
 
     collision: CollisionModel = "feet_base"
     foot_condim: int = 3
     foot_friction: float = 0.8
+    visual: bool = False
 
     def __post_init__(self) -> None:
         if self.collision not in ("feet_base", "feet_base_calves", "full"):
@@ -130,11 +132,15 @@ def _set_inertial(body: mujoco.MjsBody, inertial: _Inertial) -> None:
     body.explicitinertial = True
 
 
-def _collision_geom(body: mujoco.MjsBody, collides: bool, radius: float, pos, name: str = "") -> mujoco.MjsGeom:
-    """A collision sphere (every collision primitive of the Go2 description is a sphere)."""
+def _collision_geom(body: mujoco.MjsBody, collides: bool, radius: float, pos, name: str = "") -> mujoco.MjsGeom | None:
+    """A collision sphere (every collision primitive of the Go2 description is a sphere), or
+    nothing when the collision model leaves it out: a geom that never collides would still cost
+    kinematics and broadphase time every step."""
+    if not collides:
+        return None
     geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(radius, 0, 0), pos=pos)
-    geom.contype = ROBOT_CONTYPE if collides else 0
-    geom.conaffinity = ROBOT_CONAFFINITY if collides else 0
+    geom.contype = ROBOT_CONTYPE
+    geom.conaffinity = ROBOT_CONAFFINITY
     geom.condim = 1
     geom.friction = (0.6, 0.005, 0.0001)
     geom.margin = 0.001
@@ -147,8 +153,10 @@ _DARK = (0.15, 0.15, 0.17, 1)
 _LIGHT = (0.75, 0.77, 0.8, 1)
 
 
-def _visual_geom(body: mujoco.MjsBody, **attrs) -> None:
-    """A drawing-only geom (group 2, never collides)."""
+def _visual_geom(body: mujoco.MjsBody, options: "RobotOptions", **attrs) -> None:
+    """A drawing-only geom (group 2, never collides), added only to models built for drawing."""
+    if not options.visual:
+        return
     geom = body.add_geom(**attrs)
     geom.contype = geom.conaffinity = 0
     geom.group = 2
@@ -170,9 +178,8 @@ def add_go2(spec: mujoco.MjSpec, options: RobotOptions = RobotOptions()) -> mujo
     _collision_geom(base, True, name="trunk", radius=0.057, pos=(0, 0, 0))
     _collision_geom(base, full, name="head_upper", radius=0.05, pos=(0.285, 0, 0.01))
     _collision_geom(base, full, name="head_lower", radius=0.047, pos=(0.293, 0, -0.06))
-    _visual_geom(base, type=mujoco.mjtGeom.mjGEOM_BOX, size=(0.19, 0.047, 0.057), rgba=_DARK)
-    _visual_geom(base, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(0.05, 0, 0), pos=(0.27, 0, -0.02), rgba=_DARK)
-    base.add_site(name="imu", pos=(-0.02557, 0, 0.04232))
+    _visual_geom(base, options, type=mujoco.mjtGeom.mjGEOM_BOX, size=(0.19, 0.047, 0.057), rgba=_DARK)
+    _visual_geom(base, options, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(0.05, 0, 0), pos=(0.27, 0, -0.02), rgba=_DARK)
 
     for leg in FEET:
         front = leg[0] == "F"
@@ -183,13 +190,13 @@ def add_go2(spec: mujoco.MjSpec, options: RobotOptions = RobotOptions()) -> mujo
         _set_inertial(hip, _HIP_INERTIAL[leg])
         _add_leg_joint(hip, leg, "hip", axis=(1, 0, 0))
         _collision_geom(hip, full, radius=0.046, pos=(0, sy * 0.08, 0))
-        _visual_geom(hip, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=(0.046, 0.02, 0),
+        _visual_geom(hip, options, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=(0.046, 0.02, 0),
                       pos=(0, sy * 0.08, 0), quat=(0.707107, 0.707107, 0, 0), rgba=_LIGHT)
         thigh = hip.add_body(name=f"{leg}_thigh", pos=(0, sy * 0.0955, 0))
         _set_inertial(thigh, _THIGH_INERTIAL[side])
         _add_leg_joint(thigh, leg, "thigh", axis=(0, 1, 0))
         _collision_geom(thigh, full, radius=0.017, pos=(-0.015, 0, -0.1955))
-        _visual_geom(thigh, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(0.02, 0, 0),
+        _visual_geom(thigh, options, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(0.02, 0, 0),
                       fromto=(0, 0, 0, -0.01, 0, -0.2), rgba=_LIGHT)
         calf = thigh.add_body(name=f"{leg}_calf", pos=(0, 0, -0.213))
         _set_inertial(calf, _CALF_INERTIAL[side])
@@ -197,7 +204,7 @@ def add_go2(spec: mujoco.MjSpec, options: RobotOptions = RobotOptions()) -> mujo
         upper_x, upper_r = (0.008, 0.012) if leg == "FL" else (0.01, 0.013)
         _collision_geom(calf, calves, radius=upper_r, pos=(upper_x, 0, -0.06))
         _collision_geom(calf, calves, radius=0.011, pos=(0.02, 0, -0.148))
-        _visual_geom(calf, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(0.013, 0, 0),
+        _visual_geom(calf, options, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(0.013, 0, 0),
                       fromto=(0, 0, 0, -0.002, 0, -0.2), rgba=_DARK)
         foot = _collision_geom(calf, True, name=leg, radius=FOOT_RADIUS, pos=(-0.002, 0, -0.213))
         foot.priority = 1

@@ -172,7 +172,7 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
         geom.condim = 3
         geom.friction = (patch.friction, 0.005, 0.0001)
 
-    robot.add_go2(spec)
+    robot.add_go2(spec, robot_options)
     for foot in robot.FEET:
         for patch in scene.patches:
             _add_found_sensor(spec, f"contact_{foot}_{patch.name}", mujoco.mjtObj.mjOBJ_GEOM, foot, patch.name)

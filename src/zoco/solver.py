@@ -33,14 +33,17 @@ class Problem:
         return self.compiled.model
 
 
-def build_problem(config: SolveConfig) -> Problem:
-    """Scene, settled stance, contact plan, references and control map for `config`."""
+def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
+    """Scene, settled stance, contact plan, references and control map for `config`.
+
+    `visual` adds drawing-only link shapes to the model (for rendering); it changes no physics.
+    """
     task = tasks.get_task(config.task)
     scene = task.build_scene(config.scene_params)
     m = config.model
     compiled = scenes.build(
         scene,
-        RobotOptions(collision=m.collision, foot_condim=m.foot_condim, foot_friction=m.foot_friction),
+        RobotOptions(collision=m.collision, foot_condim=m.foot_condim, foot_friction=m.foot_friction, visual=visual),
         scenes.PhysicsOptions(timestep=m.timestep, integrator=m.integrator, cone=m.cone,
                               iterations=m.solver_iterations, ls_iterations=m.ls_iterations),
     )
