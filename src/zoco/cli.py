@@ -158,6 +158,12 @@ def report(
     console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
+from zoco import batch_cli  # noqa: E402  (batch and dataset commands live in their own module)
+
+app.command("batch")(batch_cli.batch)
+app.add_typer(batch_cli.dataset_app, name="dataset")
+
+
 def main() -> None:
     app()
 
