@@ -41,7 +41,8 @@ def solve(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="result directory [default: runs/TASK-seedS-TIME]"),
     config_file: Optional[Path] = typer.Option(None, "--config", "-c", help="YAML config (any subset of fields)"),
     threads: Optional[int] = typer.Option(None, "--threads", help="rollout threads [default: all cores]"),
-    backend: Optional[str] = typer.Option(None, "--backend", help="rollout backend: cpu"),
+    backend: Optional[str] = typer.Option(None, "--backend",
+                                          help="rollout backend: cpu, mjx, warp or auto (a GPU backend if a GPU is present, else cpu)"),
     plan: Optional[Path] = typer.Option(None, "--plan", help="contact plan file (YAML/JSON) replacing the task's"),
     contact_implicit: bool = typer.Option(False, "--contact-implicit",
                                           help="the task's contact-implicit baseline (gap: w_C = 0, w_floor = 7.5)"),
@@ -50,6 +51,7 @@ def solve(
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
     from zoco import outputs, solver, tasks
+    from zoco.rollout.base import resolve_backend
 
     try:
         config = tasks.get_task(task).default_config()
@@ -64,12 +66,13 @@ def solve(
             "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "backend": backend,
             "plan_file": str(plan) if plan else None})
         problem = solver.build_problem(config)
+        backend_choice = resolve_backend(config.backend)[1]  # says what auto picked; missing extras fail here
     except (ConfigError, PlanError, ValueError) as err:
         _fail(str(err))
     variant = "-implicit" if contact_implicit else ""
     out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     console.print(f"[bold]{task}[/]: N={config.cem.samples} K={config.cem.iterations} seed={config.seed} "
-                  f"backend={config.backend} -> {out}")
+                  f"backend={backend_choice} -> {out}")
     display = None if quiet else outputs.ProgressDisplay(config)
     try:
         result = solver.run(problem, on_iteration=display.update if display else None)

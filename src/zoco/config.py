@@ -88,7 +88,7 @@ class SolveConfig(_Strict):
     knots: int = Field(20, ge=2, description="s, spline knots per actuator")
     seed: int = 0
     threads: Optional[int] = Field(None, ge=1, description="rollout threads; None: all cores")
-    backend: str = "cpu"
+    backend: str = Field("auto", description="cpu, mjx, warp, or auto: a GPU backend if a GPU is present, else cpu")
     v_des: Vec3 = (0.5, 0.0, 0.0)
     gait: Optional[GaitConfig] = None
     plan_file: Optional[str] = Field(None, description="contact plan file; overrides the gait")

@@ -1,0 +1,211 @@
+"""The MJX and MuJoCo Warp rollout backends against the CPU backend, run on JAX's and Warp's CPU devices.
+
+Compared under the model's default physics (implicitfast, pyramidal cone, 20 solver and 10
+line-search iterations, tolerance 1e-8), from the settled stance, over T = 20 steps, N = 8:
+MJX in x64 (its default on a CPU) must match C MuJoCo to 1e-9 in qpos; MuJoCo Warp computes in
+float32 and must match to 1e-5. The controls saturate the +-24 N m servos, which is where MJX needed
+zoco's implicitfast fix and where MuJoCo Warp was reported to drift (mujoco_warp issue 529).
+
+Cost on a loaded 2-core machine: one MJX compilation (~20-40 s with the XLA flag below) shared by
+every MJX test and the end-to-end solve; MuJoCo Warp's first kernel compilation ~50 s at -O0, then
+~2 s from Warp's kernel cache.
+"""
+
+import dataclasses
+import os
+
+# Unoptimized XLA CPU code compiles about twice as fast; these tests roll out 8 x 21 steps.
+os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from zoco import robot, scene, solver, tasks
+from zoco import stance as stances
+from zoco.cli import app
+from zoco.rollout import base, create_backend
+
+N, T = 8, 20
+SMALL = {"horizon": T, "knots": 4, "cem": {"samples": N, "iterations": 2}}
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return solver.build_problem(tasks.get_task("trot").default_config().updated(SMALL))
+
+
+@pytest.fixture(scope="module")
+def ctrl(problem):
+    """Row 0 holds the stance, row 1 lifts the front-left foot, rows 2.. add noise that saturates the servos."""
+    stance = problem.stance
+    ctrl = np.broadcast_to(stance.ctrl, (N, T, len(stance.ctrl))).copy()
+    ctrl[1, :, 1], ctrl[1, :, 2] = 1.6, -2.5
+    ctrl[2:] += 0.3 * np.random.default_rng(0).standard_normal(ctrl[2:].shape)
+    return ctrl
+
+
+@pytest.fixture(scope="module")
+def cpu(problem, ctrl):
+    with create_backend("cpu", problem.compiled, problem.stance, T, threads=1) as backend:
+        return backend.rollout(ctrl)
+
+
+def _servo_torque(result, ctrl):
+    """`(N, T - 1, nu)` torque the servos ask for (before the +-24 N m clamp) at states x_1..x_{T-1}."""
+    return robot.KP * (ctrl[:, 1:] - result.qpos[:, :-1, 7:]) - robot.KD * result.qvel[:, :-1, 6:]
+
+
+def test_controls_saturate_the_servos(cpu, ctrl):
+    assert (np.abs(_servo_torque(cpu, ctrl)) > robot.TORQUE_LIMIT).any()
+
+
+def _assert_contacts(result, cpu):
+    np.testing.assert_array_equal(result.touching, cpu.touching)
+    np.testing.assert_array_equal(result.robot_contacts, cpu.robot_contacts)
+    assert result.touching[0].all()  # standing: every foot on the floor at every step
+    lifted = result.touching[1, 5:, :, 0]
+    assert not lifted[:, 0].any() and lifted[:, 1:3].all()  # FL in the air, FR and RL supporting
+
+
+# --- MJX ---------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def mjx_result(problem, ctrl):
+    pytest.importorskip("jax")
+    pytest.importorskip("mujoco.mjx")
+    with create_backend("mjx", problem.compiled, problem.stance, T) as backend:
+        assert backend.x64 and backend.describe().startswith("mjx (cpu")
+        backend.compile(N)
+        result = backend.rollout(ctrl)
+    assert result.qpos.shape == (N, T, 19) and result.touching.shape == (N, T, 4, 1)
+    return result
+
+
+def test_mjx_states_match_cpu(mjx_result, cpu):
+    assert not mjx_result.diverged.any()
+    np.testing.assert_allclose(mjx_result.qpos, cpu.qpos, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(mjx_result.qvel, cpu.qvel, rtol=0, atol=1e-7)
+
+
+def test_mjx_contacts_match_cpu_standing_and_with_a_lifted_foot(mjx_result, cpu):
+    _assert_contacts(mjx_result, cpu)
+
+
+def _contact_scene():
+    """The flat scene with whole-robot floor sensors, and a state with the trunk pushed into the floor."""
+    compiled = scene.build(dataclasses.replace(scene.flat_scene(), robot_contact_patches=("floor",)))
+    stance = stances.settle(compiled)
+    model, data = compiled.model, mujoco.MjData(compiled.model)
+    mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data.qpos[2] -= 0.23
+    mujoco.mj_forward(model, data)
+    adr = np.concatenate([compiled.foot_sensor_adr.ravel(), compiled.robot_sensor_adr.ravel()])
+    expected = data.sensordata[adr]
+    assert expected[compiled.foot_sensor_adr.size:].sum() == 5  # four calves (their feet) and the trunk
+    return compiled, data, expected
+
+
+def test_mjx_contact_matching_counts_bodies_like_the_cpu_sensors():
+    pytest.importorskip("jax")
+    mjx = pytest.importorskip("mujoco.mjx")
+    from zoco.rollout.mjx import _ContactSensors
+
+    compiled, data, expected = _contact_scene()
+    found = _ContactSensors.of(compiled).found(mjx.put_data(compiled.model, data))
+    np.testing.assert_array_equal(np.asarray(found), expected)
+
+
+# --- MuJoCo Warp -------------------------------------------------------------------------------
+
+def _warp():
+    """Skip without the [warp] extra; else Warp, compiling at -O0 (~50 s cold here instead of ~90 s)."""
+    pytest.importorskip("mujoco_warp")
+    import warp as wp
+
+    wp.config.optimization_level = 0
+    return wp
+
+
+@pytest.fixture(scope="module")
+def warp_result(problem, ctrl):
+    _warp()
+    with create_backend("warp", problem.compiled, problem.stance, T, device="cpu") as backend:
+        return backend.rollout(ctrl)
+
+
+def test_warp_states_match_cpu_with_saturated_position_servos(warp_result, cpu):
+    assert not warp_result.diverged.any()
+    np.testing.assert_allclose(warp_result.qpos, cpu.qpos, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(warp_result.qvel, cpu.qvel, rtol=0, atol=1e-3)
+
+
+def test_warp_contacts_match_cpu_standing_and_with_a_lifted_foot(warp_result, cpu):
+    _assert_contacts(warp_result, cpu)
+
+
+def test_warp_contact_matching_counts_bodies_like_the_cpu_sensors():
+    wp = _warp()
+    import mujoco_warp as mjw
+
+    from zoco.rollout import warp as backend
+
+    compiled, data, expected = _contact_scene()
+    with wp.ScopedDevice("cpu"):
+        d = mjw.put_data(compiled.model, data)
+        tables = {k: wp.array(v, dtype=int) for k, v in base.found_sensor_table(compiled).items()}
+        found = wp.zeros((1, 1, len(expected)), dtype=int)
+        wp.launch(backend._count_contacts, dim=d.contact.dist.shape[0],
+                  inputs=[0, d.nacon, d.contact.geom, d.contact.dist, d.contact.includemargin, d.contact.worldid,
+                          tables["geom_body"], tables["obj_body"], tables["obj_id"], tables["ref_id"]],
+                  outputs=[found])
+    np.testing.assert_array_equal(found.numpy()[0, 0], expected)
+
+
+# --- the command line and 'auto' ---------------------------------------------------------------
+
+@pytest.mark.parametrize("name, module", [("mjx", "mujoco.mjx"), ("warp", "mujoco_warp")])
+def test_zoco_solve_runs_end_to_end_on_the_backend(name, module, tmp_path):
+    if name == "warp":
+        _warp()
+    pytest.importorskip(module)
+    config = tmp_path / "small.yaml"
+    config.write_text(yaml.safe_dump(SMALL))
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["solve", "trot", "--backend", name, "-c", str(config), "-o", str(out), "-q"])
+    assert result.exit_code == 0, result.output
+    assert f"backend={name}" in result.output
+    trajectory = np.load(out / "trajectory.npz")
+    assert trajectory["qpos"].shape == (T + 1, 19) and np.isfinite(trajectory["qpos"]).all()
+
+
+class _Probe:
+    def __init__(self, gpu):
+        self.gpu_available = self.cuda_available = lambda: gpu
+
+
+@pytest.mark.parametrize("gpus, chosen", [({}, "cpu"), ({"warp"}, "warp"), ({"mjx", "warp"}, "mjx")])
+def test_auto_prefers_a_gpu_backend_that_sees_a_gpu(monkeypatch, gpus, chosen):
+    monkeypatch.setattr(base, "_cuda_driver_present", lambda: True)
+    monkeypatch.setattr(base, "_backend_module", lambda name: _Probe(name in gpus))
+    name, why = base.resolve_backend("auto")
+    assert name == chosen and why.startswith("auto:") and chosen in why
+
+
+def test_auto_without_a_cuda_driver_is_cpu_and_imports_nothing(monkeypatch):
+    monkeypatch.setattr(base, "_cuda_driver_present", lambda: False)
+    monkeypatch.setattr(base, "_backend_module", lambda name: pytest.fail("imported a GPU backend"))
+    assert base.resolve_backend("auto")[0] == "cpu"
+
+
+def test_a_missing_extra_is_a_clear_error(monkeypatch):
+    def missing(module):
+        raise ImportError(f"No module named {module!r}")
+
+    monkeypatch.setattr(base.importlib, "import_module", missing)
+    with pytest.raises(ValueError, match=r"\[mjx\] extra"):
+        base.resolve_backend("mjx")
+    with pytest.raises(ValueError, match="unknown rollout backend"):
+        base.resolve_backend("gpu")
