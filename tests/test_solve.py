@@ -17,7 +17,7 @@ OUTPUTS = ("config.yaml", "plan.yaml", "trajectory.npz", "metrics.json", "histor
 def trot_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("trot")
     result = runner.invoke(app, ["solve", "trot", "--samples", "64", "--iterations", "3", "--seed", "7",
-                                 "--out", str(out), "--quiet"])
+                                 "--out", str(out), "--quiet", "--threads", "2"])
     assert result.exit_code == 0, result.output
     return out
 
@@ -41,7 +41,7 @@ def test_zoco_solve_trot_writes_every_output(trot_run):
     assert config["seed"] == 7 and config["cem"]["samples"] == 64 and config["gait"]["period"] == 0.5
 
 
-def test_saved_config_reproduces_the_run_bit_for_bit(trot_run, tmp_path):
+def test_saved_config_reproduces_the_run_bit_for_bit_on_one_thread(trot_run, tmp_path):
     result = runner.invoke(app, ["solve", "trot", "--config", str(trot_run / "config.yaml"), "--out", str(tmp_path),
                                  "--quiet", "--threads", "1"])
     assert result.exit_code == 0, result.output
