@@ -26,6 +26,7 @@ def test_zoco_solve_trot_writes_every_output(trot_run):
     for name in OUTPUTS:
         assert (trot_run / name).stat().st_size > 0, name
     metrics = json.loads((trot_run / "metrics.json").read_text())
+    assert metrics["backend"] == "cpu (2 threads)"
     for key in ("mean_contact_error", "distance_m", "wall_time_s", "rollouts_per_second", "cost_terms"):
         assert key in metrics
     assert 0 <= metrics["mean_contact_error"] <= 1

@@ -35,6 +35,7 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "iterations": result.iterations_done,
         "samples": p.config.cem.samples,
         "interrupted": result.interrupted,
+        "backend": result.backend,
         "wall_time_s": result.wall_time_s,
         "stage_time_s": result.stage_time_s,
         "rollouts_per_second": steps / result.wall_time_s,

@@ -91,6 +91,8 @@ class SolveResult:
     stage_time_s: dict[str, float]
     iterations_done: int
     interrupted: bool
+    backend: str = ""
+    """The backend that ran the rollouts, e.g. 'cpu (2 threads)' (the config may say 'auto')."""
 
     @property
     def config(self) -> SolveConfig:
@@ -192,7 +194,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             backend.close()
     if best.knots is None:
         raise KeyboardInterrupt("interrupted before the first iteration finished")
-    return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted)
+    return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted, backend.describe())
 
 
 def _forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:
