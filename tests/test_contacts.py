@@ -85,6 +85,8 @@ def test_drawing_shapes_change_no_physics(flat):
     np.testing.assert_array_equal(drawn_stance.state, stance.state)
     ctrl = _hold(stance, 20)
     ctrl[0, :, 2] -= 0.4
+    # Island discovery, disabled in zoco's models, would not change the solution either.
+    drawn.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
     with create_backend("cpu", compiled, stance, 20, threads=1) as lean, \
             create_backend("cpu", drawn, drawn_stance, 20, threads=1) as full:
         np.testing.assert_array_equal(lean.rollout(ctrl).qpos, full.rollout(ctrl).qpos)

@@ -153,6 +153,9 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
     opt.iterations = physics.iterations
     opt.ls_iterations = physics.ls_iterations
     opt.tolerance = physics.tolerance
+    # One robot forms one constraint island: island discovery only costs time (~5% of a step,
+    # counted with callgrind) and the solution is bit-identical without it (tested).
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
     spec.stat.center = (0, 0, 0.2)
