@@ -82,8 +82,14 @@ def orientation_error(quat: np.ndarray, reference: np.ndarray | None = None) -> 
     """Geodesic angle (rad) between unit quaternions `(..., 4)` and `reference (4,)` (default
     identity); returns `(...)`."""
     ref = np.array([1.0, 0.0, 0.0, 0.0]) if reference is None else reference
-    dot = np.abs(quat @ ref) / np.linalg.norm(quat, axis=-1)
+    dot = np.abs(np.einsum("...i,i->...", quat, ref)) / np.sqrt(_sum_sq(quat, "...i->..."))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+def _sum_sq(x: np.ndarray, spec: str) -> np.ndarray:
+    """Sum of squares of `x` over the axes `spec` drops (einsum: no squared temporary)."""
+    lhs, out = spec.split("->")
+    return np.einsum(f"{lhs},{lhs}->{out}", x, x)
 
 
 def contact_mismatch(touching: np.ndarray, plan: ContactPlan) -> np.ndarray:
@@ -129,16 +135,17 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     tilt = orientation_error(quat)
     n = qpos.shape[0]
     terms = np.empty((n, len(TERMS)))
-    terms[:, 0] = run * w.height * ((pos[..., 2] - reference.height) ** 2).sum(-1)
-    terms[:, 1] = run * w.orientation * (tilt**2).sum(-1)
-    terms[:, 2] = run * w.joints * ((joints - reference.joints) ** 2).sum((-1, -2))
-    terms[:, 3] = run * (((lin_vel - reference.v_des) ** 2) @ np.asarray(w.lin_vel)).sum(-1)
-    terms[:, 4] = run * w.ang_vel * (ang_vel**2).sum((-1, -2))
-    terms[:, 5] = run * w.joint_vel * (joint_vel**2).sum((-1, -2))
-    terms[:, 6] = run * w.ctrl * ((ctrl - reference.ctrl) ** 2).sum((-1, -2))
-    terms[:, 7] = w.terminal_position * ((pos[:, -1] - reference.goal) ** 2).sum(-1)
+    terms[:, 0] = run * w.height * _sum_sq(pos[..., 2] - reference.height, "nt->n")
+    terms[:, 1] = run * w.orientation * _sum_sq(tilt, "nt->n")
+    terms[:, 2] = run * w.joints * _sum_sq(joints - reference.joints, "ntj->n")
+    dv = lin_vel - reference.v_des
+    terms[:, 3] = run * np.einsum("ntk,ntk,k->n", dv, dv, np.asarray(w.lin_vel))
+    terms[:, 4] = run * w.ang_vel * _sum_sq(ang_vel, "ntk->n")
+    terms[:, 5] = run * w.joint_vel * _sum_sq(joint_vel, "ntj->n")
+    terms[:, 6] = run * w.ctrl * _sum_sq(ctrl - reference.ctrl, "ntj->n")
+    terms[:, 7] = w.terminal_position * _sum_sq(pos[:, -1] - reference.goal, "nk->n")
     terms[:, 8] = w.terminal_orientation * tilt[:, -1] ** 2
-    terms[:, 9] = w.terminal_joints * ((joints[:, -1] - reference.joints) ** 2).sum(-1)
+    terms[:, 9] = w.terminal_joints * _sum_sq(joints[:, -1] - reference.joints, "nj->n")
     mismatch = contact_mismatch(touching, plan)
     contact_errors = mismatch.sum((-1, -2))
     terms[:, 10] = w.contact * contact_errors

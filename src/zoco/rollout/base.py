@@ -60,6 +60,11 @@ class RolloutBackend(abc.ABC):
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
         """Roll out `ctrl (N, T, nu)` from the stance."""
 
+    def control_buffer(self, n: int) -> np.ndarray:
+        """An `(n, T, nu)` array to write controls into; passing it back to `rollout` lets a
+        backend skip copying the controls into its own input buffer."""
+        return np.empty((n, self.horizon, self.compiled.model.nu))
+
     def close(self) -> None:
         """Release threads and buffers."""
 

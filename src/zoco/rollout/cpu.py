@@ -32,7 +32,7 @@ class CpuRollout(RolloutBackend):
         self._pool = mj_rollout.Rollout(nthread=self.threads)
         self._nstate = mujoco.mj_stateSize(model, STATE_SPEC)
         self._batch = 0
-        self._expected_time = stance.state[0] + model.opt.timestep * np.arange(1, horizon + 1)
+        self._expected_time = stance.state[0] + model.opt.timestep * np.arange(1, horizon + 2)
 
     def _allocate(self, n: int) -> None:
         if n == self._batch:
@@ -45,12 +45,17 @@ class CpuRollout(RolloutBackend):
         self._sensordata = np.empty((n, steps, model.nsensordata))
         self._batch = n
 
+    def control_buffer(self, n: int) -> np.ndarray:
+        self._allocate(n)
+        return self._control[:, :self.horizon]
+
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
         n, horizon, nu = ctrl.shape
         if horizon != self.horizon or nu != self._model.nu:
             raise ValueError(f"controls must be (N, {self.horizon}, {self._model.nu}), got {ctrl.shape}")
         self._allocate(n)
-        self._control[:, :horizon] = ctrl
+        if ctrl.base is not self._control:
+            self._control[:, :horizon] = ctrl
         self._control[:, horizon] = ctrl[:, -1]
         start = time.perf_counter()
         self._pool.rollout(
@@ -72,10 +77,10 @@ class CpuRollout(RolloutBackend):
             robot_contacts = (sensors[..., compiled.robot_sensor_adr] > 0).sum(-1)
         else:
             robot_contacts = np.zeros((*sensors.shape[:2], 0), dtype=np.int64)
-        finite = np.isfinite(qpos).all((-1, -2)) & np.isfinite(qvel).all((-1, -2))
-        # MuJoCo resets an unstable simulation to qpos0 and time 0: the clock then disagrees.
-        clock_ok = np.abs(states[..., 0] - self._expected_time).max(-1) < 1e-6
-        return RolloutResult(qpos, qvel, touching, robot_contacts, ~(finite & clock_ok))
+        # MuJoCo resets a simulation whose state turns non-finite or huge to qpos0 and time 0 at
+        # the next step, so the clock of the T + 1 simulated steps flags any divergence in x_1..x_T.
+        clock_ok = np.abs(self._state[..., 0] - self._expected_time).max(-1) < 1e-6
+        return RolloutResult(qpos, qvel, touching, robot_contacts, ~clock_ok)
 
     def close(self) -> None:
         if self._pool is not None:
