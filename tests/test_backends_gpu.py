@@ -7,12 +7,14 @@ float32 and must match to 1e-5. The controls saturate the +-24 N m servos, which
 zoco's implicitfast fix and where MuJoCo Warp was reported to drift (mujoco_warp issue 529).
 
 Cost on a loaded 2-core machine: one MJX compilation (~20-40 s with the XLA flag below) shared by
-every MJX test and the end-to-end solve; MuJoCo Warp's first kernel compilation ~50 s at -O0, then
+every MJX test and the end-to-end solve, plus one (~15-25 s) in the N = 256 deadlock check's own process; MuJoCo Warp's first kernel compilation ~50 s at -O0, then
 ~2 s from Warp's kernel cache.
 """
 
 import dataclasses
 import os
+import subprocess
+import sys
 
 # Unoptimized XLA CPU code compiles about twice as fast; these tests roll out 8 x 21 steps.
 os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")
@@ -116,6 +118,25 @@ def test_mjx_contact_matching_counts_bodies_like_the_cpu_sensors():
     compiled, data, expected = _contact_scene()
     found = _ContactSensors.of(compiled).found(mjx.put_data(compiled.model, data))
     np.testing.assert_array_equal(np.asarray(found), expected)
+
+
+_BATCH_OF_256 = """
+import numpy as np
+from zoco import solver, tasks
+from zoco.rollout import create_backend
+problem = solver.build_problem(tasks.get_task("trot").default_config().updated({"horizon": 10, "knots": 4}))
+ctrl = np.broadcast_to(problem.stance.ctrl, (256, 10, len(problem.stance.ctrl)))
+with create_backend("mjx", problem.compiled, problem.stance, 10) as backend:
+    assert backend.rollout(ctrl).touching.all()
+"""
+
+
+def test_mjx_batch_of_256_does_not_deadlock():
+    """XLA's concurrency-optimized CPU scheduler parked every thread of this rollout for good at
+    N >= 256 (T = 10 is enough); the backend turns it off. Own process: XLA reads its flags once."""
+    pytest.importorskip("mujoco.mjx")
+    env = {**os.environ, "XLA_FLAGS": "--xla_backend_optimization_level=0"}
+    subprocess.run([sys.executable, "-c", _BATCH_OF_256], env=env, check=True, timeout=300)
 
 
 # --- MuJoCo Warp -------------------------------------------------------------------------------

@@ -19,15 +19,26 @@ integrator, C MuJoCo drops the velocity derivative of actuators whose force is c
 forcerange (`mjd_actuator_vel`), MJX does not; with the Go2's +-24 N m limit this changed qpos by
 ~6e-3 after two steps. The backend zeroes the kv term of saturated actuators for the integration
 (`_implicitfast_step`).
+
+XLA's CPU runtime (jax 0.10) deadlocks on this rollout, every thread parked and none working, for
+N >= 256 with its concurrency-optimized scheduler; the module turns that scheduler off through
+``XLA_FLAGS`` before JAX starts its CPU backend (XLA reads the flags once per process, so import
+this module, or set the flag yourself, before anything else initializes JAX). The flag is
+CPU-only; an explicit setting in ``XLA_FLAGS`` is left as it is.
 """
 
 from __future__ import annotations
 
 import functools
+import os
 import time
 from dataclasses import dataclass
 
-import jax
+_SCHEDULER_FLAG = "xla_cpu_enable_concurrency_optimized_scheduler"
+if _SCHEDULER_FLAG not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --{_SCHEDULER_FLAG}=false".strip()
+
+import jax  # after XLA_FLAGS
 import mujoco
 import numpy as np
 from jax import numpy as jp
