@@ -131,6 +131,7 @@ with create_backend("mjx", problem.compiled, problem.stance, 10) as backend:
 """
 
 
+@pytest.mark.filterwarnings("ignore:os.fork:RuntimeWarning")  # fork + exec of a fresh interpreter
 def test_mjx_batch_of_256_does_not_deadlock():
     """XLA's concurrency-optimized CPU scheduler parked every thread of this rollout for good at
     N >= 256 (T = 10 is enough); the backend turns it off. Own process: XLA reads its flags once."""

@@ -90,3 +90,31 @@ def test_drawing_shapes_change_no_physics(flat):
     with create_backend("cpu", compiled, stance, 20, threads=1) as lean, \
             create_backend("cpu", drawn, drawn_stance, 20, threads=1) as full:
         np.testing.assert_array_equal(lean.rollout(ctrl).qpos, full.rollout(ctrl).qpos)
+
+
+def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
+    """zoco collides robot geoms with patches through explicit pairs; MuJoCo's own contype /
+    conaffinity filtering (with the pairs left out) gives the same contacts: bit-identical
+    trajectories on the flat floor, the same up to round-off on the gap's boxes."""
+    from zoco import gap, scene, stance as stances
+
+    compiled, stance = flat
+    assert compiled.model.npair == 5  # four feet and the trunk, on the floor
+    assert not compiled.model.geom_contype.any() and not compiled.model.geom_conaffinity.any()
+    paired_gap = scene.build(gap.gap_scene())
+    assert paired_gap.model.npair == 5 * len(gap.PATCHES)
+    monkeypatch.setattr(scene, "_collide_by_pairs", lambda spec: None)
+    filtered, filtered_gap = scene.build(scene.flat_scene()), scene.build(gap.gap_scene())
+    assert filtered.model.npair == 0 and filtered.model.geom_contype.any()
+    rng = np.random.default_rng(0)
+    for paired, unpaired, atol in ((compiled, filtered, 0.0), (paired_gap, filtered_gap, 1e-9)):
+        paired_stance, unpaired_stance = (stance if paired is compiled else stances.settle(paired)), stances.settle(unpaired)
+        np.testing.assert_array_equal(paired_stance.state, unpaired_stance.state)
+        ctrl = _hold(paired_stance, 60, n=8) + 0.3 * rng.standard_normal((8, 60, paired.model.nu))
+        with create_backend("cpu", paired, paired_stance, 60, threads=1) as a, \
+                create_backend("cpu", unpaired, unpaired_stance, 60, threads=1) as b:
+            with_pairs, without = a.rollout(ctrl), b.rollout(ctrl)
+        np.testing.assert_allclose(with_pairs.qpos, without.qpos, rtol=0, atol=atol)
+        np.testing.assert_array_equal(with_pairs.touching, without.touching)
+        np.testing.assert_array_equal(with_pairs.robot_contacts, without.robot_contacts)
+        assert with_pairs.touching.any() and not with_pairs.touching.all()

@@ -176,6 +176,7 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
         geom.friction = (patch.friction, 0.005, 0.0001)
 
     robot.add_go2(spec, robot_options)
+    _collide_by_pairs(spec)
     for foot in robot.FEET:
         for patch in scene.patches:
             _add_found_sensor(spec, f"contact_{foot}_{patch.name}", mujoco.mjtObj.mjOBJ_GEOM, foot, patch.name)
@@ -200,6 +201,43 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
         foot_sensor_adr=foot_sensor_adr,
         robot_sensor_adr=robot_sensor_adr,
     )
+
+
+def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
+    """Turn every robot-geom x patch combination that contype/conaffinity let collide into an
+    explicit contact pair, and switch the dynamic filtering off.
+
+    MuJoCo checks explicit pairs without its broadphase, which cost more than the few sphere-plane
+    and sphere-box tests themselves: 3 % fewer instructions per step on flat ground, 4 % less wall
+    time, 17 % less in the gap scene (README). Each pair gets the parameters MuJoCo's contact mixing
+    gives the two geoms (the higher priority's condim, friction, solref and solimp, else the larger
+    condim and friction and the solmix-weighted solref and solimp; the larger margin and gap), so
+    the contacts are the same: trajectories on the flat floor are bit-identical; where several
+    contacts are active, their order in the contact list can change the last bits.
+    """
+    patches = [g for g in spec.worldbody.geoms if g.contype or g.conaffinity]
+    bodies = [g for g in spec.geoms if g.contype == robot.ROBOT_CONTYPE]
+    for i, geom in enumerate(bodies):
+        geom.name = geom.name or f"collision_{i}"
+    for geom in bodies:
+        for patch in patches:
+            if not (geom.contype & patch.conaffinity or patch.contype & geom.conaffinity):
+                continue
+            if geom.priority != patch.priority:
+                high = geom if geom.priority > patch.priority else patch
+                condim, friction, solref, solimp = high.condim, high.friction, high.solref, high.solimp
+            else:
+                condim, friction = max(geom.condim, patch.condim), np.maximum(geom.friction, patch.friction)
+                total = geom.solmix + patch.solmix
+                mix = geom.solmix / total if total >= mujoco.mjMINVAL else 0.5
+                solref = mix * geom.solref + (1 - mix) * patch.solref
+                solimp = mix * geom.solimp + (1 - mix) * patch.solimp
+            spec.add_pair(geomname1=geom.name, geomname2=patch.name, condim=condim,
+                          friction=(friction[0], friction[0], friction[1], friction[2], friction[2]),
+                          solref=solref, solimp=solimp, margin=max(geom.margin, patch.margin),
+                          gap=max(geom.gap, patch.gap))
+    for geom in bodies + patches:
+        geom.contype = geom.conaffinity = 0
 
 
 def _add_found_sensor(spec: mujoco.MjSpec, name: str, objtype: mujoco.mjtObj, objname: str, patch: str) -> None:
