@@ -28,13 +28,20 @@ from zoco.rollout.base import default_threads
 MODES = ("explicit", "implicit")
 
 
-def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path) -> dict:
+def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
+            every: int = 50) -> dict:
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads})
-    result = solver.run(solver.build_problem(config))
+    def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
+        k = record["iteration"] + 1
+        if k % every == 0 or k == iterations:
+            print(f"  {mode} seed {seed}: k {k}/{iterations}, best cost {record['best_cost']:.1f}, mean contact "
+                  f"error {record['mean_contact_error']:.3f}, {record['elapsed_s']:.0f} s", flush=True)
+
+    result = solver.run(solver.build_problem(config), on_iteration=report)
     metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
     return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
         "goal_reached", "floor_contacts", "mean_contact_error", "wall_time_s", "forward_distance_m")}}
