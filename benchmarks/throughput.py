@@ -1,14 +1,18 @@
 """How close a zoco CEM iteration comes to MuJoCo's own stepping speed.
 
-In one run, for the same model, N, T and thread count:
-  (a) MuJoCo stepping alone: `mujoco.rollout` of the same controls, from the same state, with
-      no sensors and nothing done with the output;
-  (b) full zoco CEM iterations (sample, spline, rollout, contact extraction, cost, update),
-and prints both in steps/s, their ratio, and (b)'s breakdown by stage. Then a scaling table
+In one run, for the same model, N, T and thread count, alternating:
+  (b) a full zoco CEM iteration (sample, spline, rollout, contact extraction, cost, update);
+  (a) MuJoCo stepping alone: `mujoco.rollout` of the controls that iteration just rolled out,
+      from the same state, with no sensors, T steps, and nothing done with the output;
+and prints the median of each in steps/s, their ratio, and (b)'s breakdown by stage. Then a scaling table
 over N and T: time per iteration, steps/s and peak memory of the rollout buffers (tracemalloc
 sees numpy's allocations). The last line is ``ratio <value>`` for N = 1024, T = 200.
 
-    python benchmarks/throughput.py [--threads 2] [--iterations 3] [--quick]
+    python benchmarks/throughput.py [--threads 2] [--iterations 5] [--quick]
+
+`--steps-only` times (a) alone on controls like a first iteration's (best of 3), which compares
+models across versions: ``PYTHONPATH=OLD_CHECKOUT/src python benchmarks/throughput.py --steps-only``
+against the same command without PYTHONPATH, alternated.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from mujoco import rollout as mj_rollout
 
 import zoco
 from zoco import solver
+from zoco.rollout import create_backend
 from zoco.rollout.base import default_threads
 from zoco.stance import STATE_SPEC
 
@@ -39,7 +44,7 @@ def zoco_iterations(problem: solver.Problem) -> solver.SolveResult:
     return solver.run(problem)
 
 
-def stepping_alone(problem: solver.Problem, ctrl: np.ndarray, threads: int, repeats: int) -> float:
+def stepping_alone(problem: solver.Problem, ctrl: np.ndarray, threads: int, repeats: int = 1) -> float:
     """Best-of-`repeats` seconds for MuJoCo to step `ctrl (N, T, nu)` with sensors disabled."""
     model = problem.model
     saved = model.opt.disableflags
@@ -74,26 +79,40 @@ def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> n
 
 
 def compare(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
-    """(a) and (b) side by side; returns (steps/s a, steps/s b, stage times of b)."""
+    """(b) and (a) alternating, on the same controls; returns (median steps/s of a, of b, result of b)."""
     problem = solver.build_problem(_config(task, n, horizon, iterations, threads, model))
-    ctrl = representative_controls(problem, n)
-    result = zoco_iterations(problem)
-    per_iteration = result.wall_time_s / result.iterations_done
-    stepping = stepping_alone(problem, ctrl, threads, repeats=iterations)
-    return n * horizon / stepping, n * horizon / per_iteration, result
+    with create_backend("cpu", problem.compiled, problem.stance, horizon, threads) as backend:
+        ctrl = backend.control_buffer(n)  # the solver writes every iteration's controls here
+        marks, alone = [time.perf_counter()], []
+
+        def between_iterations(record: dict) -> None:
+            marks.append(time.perf_counter())  # (b) ends
+            alone.append(stepping_alone(problem, ctrl, threads))
+            marks.append(time.perf_counter())  # the next (b) starts
+
+        result = solver.run(problem, backend=backend, on_iteration=between_iterations)
+    zoco = np.array(marks[1::2]) - np.array(marks[:-1:2])
+    return n * horizon / np.median(alone), n * horizon / np.median(zoco), result
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default="trot")
     parser.add_argument("--threads", type=int, default=default_threads())
-    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="smaller scaling table")
+    parser.add_argument("--steps-only", action="store_true", help="only (a), N = 1024, T = 200 (module docstring)")
     args = parser.parse_args()
 
     print(f"task {args.task}, {args.threads} threads, MuJoCo {mujoco.__version__}")
+    if args.steps_only:
+        problem = solver.build_problem(_config(args.task, 1024, 200, 1, args.threads))
+        seconds = stepping_alone(problem, representative_controls(problem, 1024), args.threads, repeats=3)
+        print(f"(a) MuJoCo stepping alone : {1024 * 200 / seconds:10.0f} steps/s  ({zoco.__file__})")
+        return
     a, b, result = compare(args.task, 1024, 200, args.iterations, args.threads)
     total = sum(result.stage_time_s.values())
+    print(f"median of {args.iterations} alternating iterations")
     print(f"(a) MuJoCo stepping alone : {a:10.0f} steps/s")
     print(f"(b) zoco CEM iteration    : {b:10.0f} steps/s   ({1024 * 200 / b:.2f} s per iteration)")
     print("breakdown of (b):")

@@ -86,16 +86,6 @@ def mjx_result(problem, ctrl):
     return result
 
 
-def test_mjx_states_match_cpu(mjx_result, cpu):
-    assert not mjx_result.diverged.any()
-    np.testing.assert_allclose(mjx_result.qpos, cpu.qpos, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(mjx_result.qvel, cpu.qvel, rtol=0, atol=1e-7)
-
-
-def test_mjx_contacts_match_cpu_standing_and_with_a_lifted_foot(mjx_result, cpu):
-    _assert_contacts(mjx_result, cpu)
-
-
 def _contact_scene():
     """The flat scene with whole-robot floor sensors, and a state with the trunk pushed into the floor."""
     compiled = scene.build(dataclasses.replace(scene.flat_scene(), robot_contact_patches=("floor",)))
@@ -158,16 +148,6 @@ def warp_result(problem, ctrl):
         return backend.rollout(ctrl)
 
 
-def test_warp_states_match_cpu_with_saturated_position_servos(warp_result, cpu):
-    assert not warp_result.diverged.any()
-    np.testing.assert_allclose(warp_result.qpos, cpu.qpos, rtol=0, atol=1e-5)
-    np.testing.assert_allclose(warp_result.qvel, cpu.qvel, rtol=0, atol=1e-3)
-
-
-def test_warp_contacts_match_cpu_standing_and_with_a_lifted_foot(warp_result, cpu):
-    _assert_contacts(warp_result, cpu)
-
-
 def test_warp_contact_matching_counts_bodies_like_the_cpu_sensors():
     wp = _warp()
     import mujoco_warp as mjw
@@ -184,6 +164,21 @@ def test_warp_contact_matching_counts_bodies_like_the_cpu_sensors():
                           tables["geom_body"], tables["obj_body"], tables["obj_id"], tables["ref_id"]],
                   outputs=[found])
     np.testing.assert_array_equal(found.numpy()[0, 0], expected)
+
+
+# --- both against the CPU backend, with saturated position servos ---------------------------------
+
+@pytest.mark.parametrize("backend, qpos_atol, qvel_atol", [("mjx", 1e-9, 1e-7), ("warp", 1e-5, 1e-3)])
+def test_states_match_cpu(backend, qpos_atol, qvel_atol, request, cpu):
+    result = request.getfixturevalue(f"{backend}_result")
+    assert not result.diverged.any()
+    np.testing.assert_allclose(result.qpos, cpu.qpos, rtol=0, atol=qpos_atol)
+    np.testing.assert_allclose(result.qvel, cpu.qvel, rtol=0, atol=qvel_atol)
+
+
+@pytest.mark.parametrize("backend", ["mjx", "warp"])
+def test_contacts_match_cpu_standing_and_with_a_lifted_foot(backend, request, cpu):
+    _assert_contacts(request.getfixturevalue(f"{backend}_result"), cpu)
 
 
 # --- the command line and 'auto' ---------------------------------------------------------------

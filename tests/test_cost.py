@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from zoco.config import CostConfig
-from zoco.cost import TERMS, Reference, contact_mismatch, evaluate, orientation_error, realized_patch
+from zoco.cost import TERMS, CostBreakdown, Reference, contact_mismatch, evaluate, orientation_error, realized_patch
 from zoco.plan import ContactPlan
 
 NU = 12
@@ -70,6 +70,26 @@ def test_diverged_samples_cost_infinity():
     c = evaluate(qpos, qvel, ctrl, np.ones((2, 2, 4, 1), bool), np.zeros((2, 2)), np.array([True, False]), plan,
                  _reference(), CostConfig())
     assert np.isinf(c.total).all()
+
+
+def test_blocks_of_samples_cost_exactly_what_the_whole_batch_costs():
+    """The solver scores blocks of samples on parallel threads and concatenates them."""
+    rng = np.random.default_rng(0)
+    n, T = 7, 5
+    qpos, qvel = rng.standard_normal((n, T, 7 + NU)), rng.standard_normal((n, T, 6 + NU))
+    ctrl, touching = rng.standard_normal((n, T, NU)), rng.random((n, T, 4, 1)) < 0.5
+    forbidden, diverged = rng.integers(0, 3, (n, T)), np.arange(n) == 4
+    plan = ContactPlan(rng.integers(-1, 1, (T, 4)), ("floor",))
+
+    def cost(b):
+        return evaluate(qpos[b], qvel[b], ctrl[b], touching[b], forbidden[b], diverged[b], plan, _reference(),
+                        CostConfig())
+
+    whole = cost(slice(0, n))
+    parts = CostBreakdown.concatenate([cost(slice(0, 3)), cost(slice(3, 4)), cost(slice(4, n))])
+    for field in ("terms", "total", "contact_errors", "mismatch"):
+        np.testing.assert_array_equal(getattr(parts, field), getattr(whole, field))
+    assert np.isinf(whole.total[4]) and np.isfinite(whole.total[:4]).all()
 
 
 def test_contact_mismatch_uses_the_planned_patch():

@@ -51,6 +51,16 @@ def test_saved_config_reproduces_the_run_bit_for_bit_on_one_thread(trot_run, tmp
         np.testing.assert_array_equal(first[key], again[key])
 
 
+def test_sample_blocks_split_the_samples_in_order_among_the_threads():
+    blocks = solver._SampleBlocks(7, 3)
+    try:
+        assert blocks.slices == [slice(0, 2), slice(2, 4), slice(4, 7)]
+        assert blocks.map(lambda b: list(range(7))[b]) == [[0, 1], [2, 3], [4, 5, 6]]
+    finally:
+        blocks.close()
+    assert solver._SampleBlocks(2, 4).slices == [slice(0, 1), slice(1, 2)]  # never an empty block
+
+
 def test_python_api_matches_the_cli(trot_run):
     result = zoco.solve("trot", samples=64, iterations=3, seed=7, progress=False)
     np.testing.assert_array_equal(result.trajectory()["qpos"], np.load(trot_run / "trajectory.npz")["qpos"])

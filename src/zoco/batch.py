@@ -53,6 +53,7 @@ import yaml
 from zoco import tasks
 from zoco.config import ConfigError, SolveConfig, _validate
 from zoco.dataset import ARRAYS, DatasetWriter, Entry, history_table, read_part, write_part
+from zoco.files import read_data_file
 from zoco.plan import GAITS, ContactPlan, PlanError
 from zoco.rollout.base import default_threads
 
@@ -98,14 +99,7 @@ class BatchSpec:
 def load_spec(path: str | Path) -> BatchSpec:
     """Read and expand a spec file (plan files are resolved relative to its folder)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError(f"cannot read spec {path}: {err.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    data, text = read_data_file(path, "spec", ConfigError)
     return parse_spec(data, path.parent, text, default_name=path.stem)
 
 

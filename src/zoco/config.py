@@ -14,6 +14,8 @@ from typing import Any, Literal, Optional
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from zoco.files import read_data_file
+
 Vec3 = tuple[float, float, float]
 
 
@@ -132,13 +134,7 @@ def _validate(data: Any, source: str) -> SolveConfig:
 
 def read_config_file(path: str | Path) -> dict[str, Any]:
     """The mapping in a YAML config file (not yet validated)."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as err:
-        raise ConfigError(f"cannot read config file {path}: {err.strerror}") from None
-    except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    data, _ = read_data_file(path, "config file", ConfigError)
     if data is None:
         return {}
     if not isinstance(data, dict):

@@ -25,6 +25,7 @@ base frame (MuJoCo's free-joint convention).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,6 +74,13 @@ class CostBreakdown:
     total: np.ndarray
     contact_errors: np.ndarray
     mismatch: np.ndarray
+
+    @classmethod
+    def concatenate(cls, parts: list["CostBreakdown"]) -> "CostBreakdown":
+        """The breakdowns of consecutive blocks of samples as one."""
+        if len(parts) == 1:
+            return parts[0]
+        return cls(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(cls)))
 
     def as_dict(self, index: int) -> dict[str, float]:
         return {name: float(v) for name, v in zip(TERMS, self.terms[index])}

@@ -31,6 +31,7 @@ from typing import Any, Sequence
 import numpy as np
 import yaml
 
+from zoco.files import read_data_file
 from zoco.robot import FEET
 
 NO_CONTACT = -1
@@ -183,15 +184,7 @@ class ContactPlan:
 
     @classmethod
     def load(cls, path: str | Path) -> "ContactPlan":
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as err:
-            raise PlanError(f"cannot read plan file {path}: {err.strerror}") from err
-        try:
-            data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
-        except (json.JSONDecodeError, yaml.YAMLError) as err:
-            raise PlanError(f"{path}: not valid {'JSON' if path.suffix == '.json' else 'YAML'}: {err}") from err
+        data, _ = read_data_file(path, "plan file", PlanError)
         return cls.from_dict(data, source=str(path))
 
 

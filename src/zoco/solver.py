@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -13,6 +14,7 @@ from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
 from zoco.config import SolveConfig
 from zoco.plan import ContactPlan
 from zoco.rollout import RolloutBackend, create_backend
+from zoco.rollout.base import default_threads
 from zoco.robot import RobotOptions
 from zoco.spline import KnotControls
 
@@ -126,6 +128,26 @@ STAGES = ("sample", "spline", "stepping", "contact_extraction", "cost", "update"
 simulation call alone; contact_extraction: the rest of the backend's rollout)."""
 
 
+class _SampleBlocks:
+    """Runs a stage on contiguous blocks of the N samples, one per thread, so that the spline and
+    the cost use every core as the rollouts do (numpy releases the GIL in its loops). Samples are
+    independent, so the results are bit-identical for any number of blocks."""
+
+    def __init__(self, n: int, threads: int):
+        bounds = np.linspace(0, n, min(threads, n) + 1).astype(int)
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        self._pool = ThreadPoolExecutor(len(self.slices)) if len(self.slices) > 1 else None
+
+    def map(self, stage: Callable[[slice], Any]) -> list[Any]:
+        if self._pool is None:
+            return [stage(self.slices[0])]
+        return list(self._pool.map(stage, self.slices))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+
 def run(problem: Problem, backend: RolloutBackend | None = None,
         on_iteration: ProgressCallback | None = None) -> SolveResult:
     """Optimize `problem`. Ctrl-C stops after the current iteration's rollouts and returns the
@@ -136,6 +158,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     if own_backend:
         backend = create_backend(config.backend, problem.compiled, problem.stance, config.horizon, config.threads)
     rng = np.random.default_rng(config.seed)
+    blocks = _SampleBlocks(c.samples, config.threads or default_threads())
     nu = problem.model.nu
     mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
     dist = cem.Gaussian(mean, np.full_like(mean, c.init_std**2))
@@ -154,14 +177,15 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             t0 = clock()
             cem.sample(dist, c.samples, rng, c.include_mean, out=knots)
             t1 = clock()
-            problem.controls.to_ctrl(knots, out=ctrl)
+            blocks.map(lambda b: problem.controls.to_ctrl(knots[b], out=ctrl[b]))
             t2 = clock()
             stepping_before = backend.stepping_time
             result = backend.rollout(ctrl)
             t3 = clock()
             forbidden = _forbidden_contacts(problem, result.robot_contacts)
-            scores = cost.evaluate(result.qpos, result.qvel, ctrl, result.touching, forbidden,
-                                   result.diverged, problem.plan, problem.reference, config.cost)
+            scores = cost.CostBreakdown.concatenate(blocks.map(lambda b: cost.evaluate(
+                result.qpos[b], result.qvel[b], ctrl[b], result.touching[b], forbidden[b], result.diverged[b],
+                problem.plan, problem.reference, config.cost)))
             t4 = clock()
             i = int(np.argmin(scores.total))
             if scores.total[i] < best.cost:
@@ -190,6 +214,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        blocks.close()
         if own_backend:
             backend.close()
     if best.knots is None:
