@@ -44,29 +44,39 @@ def zoco_iterations(problem: solver.Problem) -> solver.SolveResult:
     return solver.run(problem)
 
 
-def stepping_alone(problem: solver.Problem, ctrl: np.ndarray, threads: int, repeats: int = 1) -> float:
-    """Best-of-`repeats` seconds for MuJoCo to step `ctrl (N, T, nu)` with sensors disabled."""
-    model = problem.model
-    saved = model.opt.disableflags
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
-    n, horizon, _ = ctrl.shape
-    initial = np.tile(problem.stance.state, (n, 1))
-    warmstart = np.tile(problem.stance.warmstart, (n, 1))
-    state = np.empty((n, horizon, mujoco.mj_stateSize(model, STATE_SPEC)))
-    sensordata = np.empty((n, horizon, model.nsensordata))
-    datas = [mujoco.MjData(model) for _ in range(threads)]
-    best = np.inf
-    try:
-        with mj_rollout.Rollout(nthread=threads) as pool:
+class SteppingAlone:
+    """(a): MuJoCo stepping `ctrl (N, T, nu)` from the stance with sensors disabled, into output
+    buffers and a thread pool kept from call to call, as zoco's CPU backend keeps its own."""
+
+    def __init__(self, problem: solver.Problem, n: int, horizon: int, threads: int):
+        model = self.model = problem.model
+        self.initial = np.tile(problem.stance.state, (n, 1))
+        self.warmstart = np.tile(problem.stance.warmstart, (n, 1))
+        # zeros, not empty: the pages are touched here, not on the first timed call
+        self.state = np.zeros((n, horizon, mujoco.mj_stateSize(model, STATE_SPEC)))
+        self.sensordata = np.zeros((n, horizon, model.nsensordata))
+        self.datas = [mujoco.MjData(model) for _ in range(threads)]
+        self.pool = mj_rollout.Rollout(nthread=threads)
+
+    def seconds(self, ctrl: np.ndarray, repeats: int = 1) -> float:
+        """Best of `repeats`."""
+        model, (n, horizon, _) = self.model, ctrl.shape
+        saved = model.opt.disableflags
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+        best = np.inf
+        try:
             for _ in range(repeats):
                 start = time.perf_counter()
-                pool.rollout([model] * n, datas, initial, ctrl, skip_checks=True, nstep=horizon,
-                             control_spec=mujoco.mjtState.mjSTATE_CTRL.value, initial_warmstart=warmstart,
-                             state=state, sensordata=sensordata)
+                self.pool.rollout([model] * n, self.datas, self.initial, ctrl, skip_checks=True, nstep=horizon,
+                                  control_spec=mujoco.mjtState.mjSTATE_CTRL.value,
+                                  initial_warmstart=self.warmstart, state=self.state, sensordata=self.sensordata)
                 best = min(best, time.perf_counter() - start)
-    finally:
-        model.opt.disableflags = saved
-    return best
+        finally:
+            model.opt.disableflags = saved
+        return best
+
+    def close(self) -> None:
+        self.pool.close()
 
 
 def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> np.ndarray:
@@ -81,16 +91,18 @@ def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> n
 def compare(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
     """(b) and (a) alternating, on the same controls; returns (median steps/s of a, of b, result of b)."""
     problem = solver.build_problem(_config(task, n, horizon, iterations, threads, model))
+    stepping = SteppingAlone(problem, n, horizon, threads)
     with create_backend("cpu", problem.compiled, problem.stance, horizon, threads) as backend:
         ctrl = backend.control_buffer(n)  # the solver writes every iteration's controls here
         marks, alone = [time.perf_counter()], []
 
         def between_iterations(record: dict) -> None:
             marks.append(time.perf_counter())  # (b) ends
-            alone.append(stepping_alone(problem, ctrl, threads))
+            alone.append(stepping.seconds(ctrl))
             marks.append(time.perf_counter())  # the next (b) starts
 
         result = solver.run(problem, backend=backend, on_iteration=between_iterations)
+    stepping.close()
     zoco = np.array(marks[1::2]) - np.array(marks[:-1:2])
     return n * horizon / np.median(alone), n * horizon / np.median(zoco), result
 
@@ -107,7 +119,9 @@ def main() -> None:
     print(f"task {args.task}, {args.threads} threads, MuJoCo {mujoco.__version__}")
     if args.steps_only:
         problem = solver.build_problem(_config(args.task, 1024, 200, 1, args.threads))
-        seconds = stepping_alone(problem, representative_controls(problem, 1024), args.threads, repeats=3)
+        stepping = SteppingAlone(problem, 1024, 200, args.threads)
+        seconds = stepping.seconds(representative_controls(problem, 1024), repeats=3)
+        stepping.close()
         print(f"(a) MuJoCo stepping alone : {1024 * 200 / seconds:10.0f} steps/s  ({zoco.__file__})")
         return
     a, b, result = compare(args.task, 1024, 200, args.iterations, args.threads)

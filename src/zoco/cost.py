@@ -89,8 +89,9 @@ class CostBreakdown:
 def orientation_error(quat: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
     """Geodesic angle (rad) between unit quaternions `(..., 4)` and `reference (4,)` (default
     identity); returns `(...)`."""
-    ref = np.array([1.0, 0.0, 0.0, 0.0]) if reference is None else reference
-    dot = np.abs(np.einsum("...i,i->...", quat, ref)) / np.sqrt(_sum_sq(quat, "...i->..."))
+    # <q, identity> is q_w: read it instead of multiplying the other three components by 0
+    dot = quat[..., 0] if reference is None else np.einsum("...i,i->...", quat, reference)
+    dot = np.abs(dot) / np.sqrt(_sum_sq(quat, "...i->..."))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
 
 
@@ -110,8 +111,8 @@ def contact_mismatch(touching: np.ndarray, plan: ContactPlan) -> np.ndarray:
     Returns:
         `(N, T, n_ee)` bool, true where the realized contact disagrees with the plan.
     """
-    planned = plan.patch
-    on_planned = np.take_along_axis(touching, np.maximum(planned, 0)[None, :, :, None], axis=-1)[..., 0]
+    planned_patch = plan.patch[..., None] == np.arange(touching.shape[-1])  # (T, n_ee, n_patches), one-hot
+    on_planned = (touching & planned_patch).any(axis=-1)
     return np.where(plan.contact[None], ~on_planned, touching.any(axis=-1))
 
 
