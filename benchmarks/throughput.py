@@ -4,11 +4,14 @@ In one run, for the same model, N, T and thread count, alternating:
   (b) a full zoco CEM iteration (sample, spline, rollout, contact extraction, cost, update);
   (a) MuJoCo stepping alone: `mujoco.rollout` of the controls that iteration just rolled out,
       from the same state, with no sensors, T steps, and nothing done with the output;
-and prints the median of each in steps/s, their ratio, and (b)'s breakdown by stage. Then a scaling table
-over N and T: time per iteration, steps/s and peak memory of the rollout buffers (tracemalloc
-sees numpy's allocations). The last line is ``ratio <value>`` for N = 1024, T = 200.
+and prints the median of each in steps/s, their ratio, and (b)'s breakdown by stage. Then a
+scaling table over N and T: time per iteration, steps/s and peak memory of the rollout buffers
+(tracemalloc sees numpy's allocations). The last line is ``ratio <value>`` for N = 1024, T = 200.
 
-    python benchmarks/throughput.py [--threads 2] [--iterations 5] [--quick]
+    python benchmarks/throughput.py [--threads 2] [--iterations 5] [--quick] [--no-scaling]
+
+On a shared VM the speed of the same call drifts by 5-10 % within seconds, so one run's ratio is
+noisy: repeat the run (``--no-scaling``) and look at the spread.
 
 `--steps-only` times (a) alone on controls like a first iteration's (best of 3), which compares
 models across versions: ``PYTHONPATH=OLD_CHECKOUT/src python benchmarks/throughput.py --steps-only``
@@ -114,6 +117,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="smaller scaling table")
     parser.add_argument("--steps-only", action="store_true", help="only (a), N = 1024, T = 200 (module docstring)")
+    parser.add_argument("--no-scaling", action="store_true", help="only the ratio and the breakdown")
     args = parser.parse_args()
 
     print(f"task {args.task}, {args.threads} threads, MuJoCo {mujoco.__version__}")
@@ -133,6 +137,9 @@ def main() -> None:
     for name, seconds in result.stage_time_s.items():
         print(f"  {name:20s} {1000 * seconds / result.iterations_done:9.1f} ms  {100 * seconds / total:5.1f} %")
     ratio = b / a
+    if args.no_scaling:
+        print(f"\nratio {ratio:.3f}")
+        return
 
     sizes = [64, 256, 1024] if args.quick else [64, 256, 1024, 4096]
     horizons = [50, 200] if args.quick else [50, 200, 400]
