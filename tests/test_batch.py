@@ -165,6 +165,15 @@ def test_cli_lists_runs_and_resumes(tmp_path):
     assert result.exit_code == 0 and "all 3 jobs are already in" in result.output
 
 
+def test_cli_spec_errors_print_their_brackets(tmp_path):
+    """Rich would read "[x]" in a message as markup and drop it."""
+    spec = tmp_path / "bad.yaml"
+    spec.write_text(yaml.safe_dump({"task": "trot", "grid": {"bogus": [["x"]]}}))
+    result = runner.invoke(app, ["batch", str(spec), "--out", str(tmp_path / "ds.h5")])
+    assert result.exit_code == 2
+    assert "spec job 0 (bogus=[x]): unknown config field 'bogus'" in result.output
+
+
 # ---- interruptions -------------------------------------------------------------------------------
 def interrupting_job(sig: int, main_pid: int, marker: str, job: Job, threads: int) -> Entry:
     """Solve jobs as usual, but in the middle of the second one send `sig` to the batch process

@@ -51,14 +51,13 @@ import numpy as np
 import yaml
 
 from zoco import tasks
-from zoco.config import ConfigError, SolveConfig, _validate
+from zoco.config import ConfigError, GaitConfig, SolveConfig, _validate
 from zoco.dataset import ARRAYS, DatasetWriter, Entry, history_table, read_part, write_part
 from zoco.files import read_data_file
 from zoco.plan import GAITS, ContactPlan, PlanError
 from zoco.rollout.base import default_threads
 
 _SPEC_KEYS = {"name", "task", "base", "grid"}
-_GAIT_FIELDS = ("period", "duty", "offsets", "stance_start", "stance_end")
 
 
 @dataclass(frozen=True)
@@ -241,9 +240,7 @@ def _gait(value: Any, current: dict[str, Any] | None, where: str) -> dict[str, A
     if preset is not None:
         if preset not in GAITS:
             raise ConfigError(f"{where}: unknown gait preset {preset!r}; presets: {', '.join(GAITS)}")
-        g = GAITS[preset]
-        gait = {name: getattr(g, name) for name in _GAIT_FIELDS}
-        gait["offsets"] = list(g.offsets)
+        gait = GaitConfig.of(GAITS[preset]).model_dump(mode="json")
     elif current is not None:
         gait = dict(current)
     else:

@@ -10,13 +10,10 @@ from typing import Optional
 import typer
 from rich.console import Console
 
+from zoco.terminal import fail
+
 console = Console(stderr=True, soft_wrap=True)  # paths in messages stay copyable
 dataset_app = typer.Typer(no_args_is_help=True, help="Inspect datasets written by `zoco batch`.")
-
-
-def _fail(message: str) -> None:
-    console.print(f"[bold red]error:[/] {message}")
-    raise typer.Exit(2)
 
 
 def _duration(seconds: float) -> str:
@@ -46,11 +43,11 @@ def batch(
     from zoco.config import ConfigError
 
     if address is not None and not ray:
-        _fail(f"ADDRESS {address!r} given without --ray")
+        fail(f"ADDRESS {address!r} given without --ray")
     try:
         batch_spec = load_spec(spec)
     except ConfigError as err:
-        _fail(str(err))
+        fail(str(err))
     jobs = batch_spec.jobs
     dropped = f" ({batch_spec.duplicates} duplicate grid points dropped)" if batch_spec.duplicates else ""
     console.print(f"[bold]{batch_spec.name}[/]: {len(jobs)} jobs{dropped} -> {out}")
@@ -62,7 +59,7 @@ def batch(
         try:
             import ray as _  # noqa: F401
         except ImportError:
-            _fail("--ray needs Ray: pip install 'zoco[ray]'")
+            fail("--ray needs Ray: pip install 'zoco[ray]'")
     display = None if quiet else _BatchDisplay(len(jobs))
     # Schedulers stop jobs with SIGTERM: handle it as Ctrl-C, which keeps every finished job.
     previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
@@ -79,7 +76,7 @@ def batch(
         if display:
             display.close()
     if error is not None:
-        _fail(error)
+        fail(error)
     if report is None:
         console.print("[yellow]interrupted[/]: finished jobs are in the dataset; run the same command to resume")
         raise typer.Exit(130)
@@ -141,11 +138,11 @@ def info(
     from zoco.dataset import summary
 
     if not path.exists():
-        _fail(f"no such dataset: {path}")
+        fail(f"no such dataset: {path}")
     try:
         s = summary(path, max_contact_error, bins)
     except (OSError, ValueError) as err:
-        _fail(str(err))
+        fail(str(err))
     status = s["status"]
     typer.echo(f"{path}: {s['jobs']} jobs, {status['done']} done, {status['failed']} failed, "
                f"{status['pending']} pending; {s['size_bytes'] / 1e6:.1f} MB")

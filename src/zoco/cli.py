@@ -8,19 +8,14 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 
 from zoco.config import ConfigError, read_config_file
 from zoco.plan import PlanError
+from zoco.terminal import fail
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Contact-explicit zero-order trajectory optimization of the Go2 in MuJoCo.")
 console = Console(stderr=True)
-
-
-def _fail(message: str) -> None:
-    console.print(f"[bold red]error:[/] {escape(message)}", soft_wrap=True, highlight=False)
-    raise typer.Exit(2)
 
 
 @app.command("tasks")
@@ -58,7 +53,7 @@ def solve(
         if config_file is not None:
             changes = read_config_file(config_file)
             if changes.get("task", task) != task:
-                _fail(f"{config_file} is a config for task {changes['task']!r}, not {task!r}")
+                fail(f"{config_file} is a config for task {changes['task']!r}, not {task!r}")
             config = config.updated(changes)
         if contact_implicit:
             config = tasks.contact_implicit(config)
@@ -68,7 +63,7 @@ def solve(
         problem = solver.build_problem(config)
         backend_choice = resolve_backend(config.backend)[1]  # says what auto picked; missing extras fail here
     except (ConfigError, PlanError, ValueError) as err:
-        _fail(str(err))
+        fail(str(err))
     variant = "-implicit" if contact_implicit else ""
     out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     console.print(f"[bold]{task}[/]: N={config.cem.samples} K={config.cem.iterations} seed={config.seed} "
@@ -77,7 +72,7 @@ def solve(
     try:
         result = solver.run(problem, on_iteration=display.update if display else None)
     except KeyboardInterrupt:
-        _fail("interrupted before the first iteration finished; nothing to save")
+        fail("interrupted before the first iteration finished; nothing to save")
     finally:
         if display:
             display.close()
@@ -100,7 +95,7 @@ def _render_dir(directory: Path, width: int = 640, height: int = 480, fps: float
     try:
         summary = render.render_result(directory, render.RenderOptions(width, height, fps, snapshots), video=video)
     except (render.RenderingUnavailable, FileNotFoundError, ValueError) as err:
-        _fail(str(err))
+        fail(str(err))
     if "video_skipped" in summary:
         console.print(f"[yellow]{summary['video_skipped']}[/]")
     if "video" in summary:
@@ -141,7 +136,7 @@ def view(
         else:
             viewer.serve(directory, host, port, open_browser=browser, log=console.print)
     except (render.RenderingUnavailable, FileNotFoundError, RuntimeError, OSError) as err:
-        _fail(str(err))
+        fail(str(err))
 
 
 @app.command()
@@ -157,7 +152,7 @@ def report(
     try:
         path = write_report(directory, render_missing, log=lambda m: console.print(f"[yellow]{m}[/]"))
     except (render.RenderingUnavailable, FileNotFoundError, ValueError) as err:
-        _fail(str(err))
+        fail(str(err))
     console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 

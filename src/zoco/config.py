@@ -81,6 +81,11 @@ class GaitConfig(_Strict):
     stance_start: float = Field(0.0, ge=0)
     stance_end: float = Field(0.0, ge=0)
 
+    @classmethod
+    def of(cls, gait: Any) -> "GaitConfig":
+        """The config of a `zoco.plan.Gait` (e.g. a preset of `zoco.plan.GAITS`)."""
+        return cls(**{name: getattr(gait, name) for name in cls.model_fields})
+
 
 class SolveConfig(_Strict):
     """Everything one solve needs."""

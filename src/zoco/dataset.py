@@ -304,6 +304,7 @@ def _job_data(job: "Job") -> dict[str, Any]:
 
 def _row(data: dict[str, Any]) -> np.ndarray:
     """`(1,)` table row from a job's id, status, config, params and (when done) metrics."""
+    from zoco.config import GaitConfig
     from zoco.plan import GAITS
 
     c, m = data["config"], data.get("metrics") or {}
@@ -312,9 +313,8 @@ def _row(data: dict[str, Any]) -> np.ndarray:
     if c.get("plan_file"):
         row["gait"], row["period"], row["duty"], row["offsets"] = "file", np.nan, np.nan, np.nan
     else:
-        row["gait"] = next((name for name, g in GAITS.items() if gait == {
-            "period": g.period, "duty": g.duty, "offsets": list(g.offsets), "stance_start": g.stance_start,
-            "stance_end": g.stance_end}), "custom")
+        row["gait"] = next((name for name, g in GAITS.items() if gait == GaitConfig.of(g).model_dump(mode="json")),
+                           "custom")
         row["period"], row["duty"], row["offsets"] = gait["period"], gait["duty"], gait["offsets"]
     row["job_id"], row["status"], row["task"] = data["job_id"], data["status"], c["task"]
     row["plan_file"] = c.get("plan_file") or ""

@@ -40,6 +40,13 @@ class Stance:
     base_pos: np.ndarray
     residual_speed: float
 
+    def data(self, model: mujoco.MjModel) -> mujoco.MjData:
+        """A new MjData of `model` in this stance, solver warm start included."""
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, self.state, STATE_SPEC)
+        data.qacc_warmstart[:] = self.warmstart
+        return data
+
 
 def settle(compiled: CompiledScene, integral_gain: float = 0.01, integral_time: float = 2.0,
            hold_time: float = 2.0) -> Stance:

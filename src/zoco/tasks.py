@@ -39,12 +39,8 @@ def _flat_scene(params: dict[str, float]) -> scenes.Scene:
 
 
 def _gait_task(name: str, description: str) -> Task:
-    gait = GAITS[name]
-
     def default() -> SolveConfig:
-        return SolveConfig(task=name, gait=GaitConfig(
-            period=gait.period, duty=gait.duty, offsets=gait.offsets,
-            stance_start=gait.stance_start, stance_end=gait.stance_end))
+        return SolveConfig(task=name, gait=GaitConfig.of(GAITS[name]))
 
     return Task(name, description, _flat_scene, default)
 

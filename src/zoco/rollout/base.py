@@ -60,6 +60,11 @@ class RolloutBackend(abc.ABC):
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
         """Roll out `ctrl (N, T, nu)` from the stance."""
 
+    def _check_controls(self, ctrl: np.ndarray) -> None:
+        """ValueError unless `ctrl` is `(N, T, nu)`."""
+        if ctrl.ndim != 3 or ctrl.shape[1:] != (self.horizon, self.compiled.model.nu):
+            raise ValueError(f"controls must be (N, {self.horizon}, {self.compiled.model.nu}), got {ctrl.shape}")
+
     def control_buffer(self, n: int) -> np.ndarray:
         """An `(n, T, nu)` array to write controls into; passing it back to `rollout` lets a
         backend skip copying the controls into its own input buffer."""

@@ -50,9 +50,8 @@ class CpuRollout(RolloutBackend):
         return self._control[:, :self.horizon]
 
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
-        n, horizon, nu = ctrl.shape
-        if horizon != self.horizon or nu != self._model.nu:
-            raise ValueError(f"controls must be (N, {self.horizon}, {self._model.nu}), got {ctrl.shape}")
+        self._check_controls(ctrl)
+        n, horizon, _ = ctrl.shape
         self._allocate(n)
         if ctrl.base is not self._control:
             self._control[:, :horizon] = ctrl

@@ -39,7 +39,6 @@ if _SCHEDULER_FLAG not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --{_SCHEDULER_FLAG}=false".strip()
 
 import jax  # after XLA_FLAGS
-import mujoco
 import numpy as np
 from jax import numpy as jp
 from mujoco import mjx
@@ -79,10 +78,7 @@ class MjxRollout(RolloutBackend):
             self._mx = mjx.put_model(model)
         except NotImplementedError as err:
             raise ValueError(f"MJX does not support this model: {err}") from None
-        data = mujoco.MjData(model)
-        mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        data.qacc_warmstart[:] = stance.warmstart
-        self._d0 = mjx.put_data(model, data)
+        self._d0 = mjx.put_data(model, stance.data(model))
         self._sensors = _ContactSensors.of(compiled)
         self._dtype = jp.float64 if self.x64 else jp.float32
         self.compile_time_s: dict[int, float] = {}
@@ -108,9 +104,8 @@ class MjxRollout(RolloutBackend):
         return self.compile_time_s[n]
 
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
-        n, horizon, nu = ctrl.shape
-        if horizon != self.horizon or nu != self.compiled.model.nu:
-            raise ValueError(f"controls must be (N, {self.horizon}, {self.compiled.model.nu}), got {ctrl.shape}")
+        self._check_controls(ctrl)
+        n, horizon, _ = ctrl.shape
         padded = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         executable = self._executable(n)
         start = time.perf_counter()

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import time
 
-import mujoco
 import numpy as np
 import warp as wp
 
@@ -99,9 +98,7 @@ class WarpRollout(RolloutBackend):
         wp.init()
         self.device = wp.get_device(device)
         model = compiled.model
-        self._data0 = mujoco.MjData(model)
-        mujoco.mj_setState(model, self._data0, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        self._data0.qacc_warmstart[:] = stance.warmstart
+        self._data0 = stance.data(model)
         self._nconmax = nconmax
         with wp.ScopedDevice(self.device):
             self._m = mjw.put_model(model)
@@ -162,9 +159,8 @@ class WarpRollout(RolloutBackend):
         return self.compile_time_s[n]
 
     def rollout(self, ctrl: np.ndarray) -> RolloutResult:
-        n, horizon, nu = ctrl.shape
-        if horizon != self.horizon or nu != self.compiled.model.nu:
-            raise ValueError(f"controls must be (N, {self.horizon}, {self.compiled.model.nu}), got {ctrl.shape}")
+        self._check_controls(ctrl)
+        n, horizon, _ = ctrl.shape
         self._allocate(n)
         steps = np.concatenate([ctrl, ctrl[:, -1:]], axis=1).transpose(1, 0, 2)  # (T + 1, N, nu)
         self._ctrl.assign(np.ascontiguousarray(steps, dtype=np.float32))
