@@ -60,6 +60,30 @@ def test_each_cost_term_on_a_hand_computed_state():
     assert c.total[0] == pytest.approx(sum(expected.values()))
 
 
+def test_l2_norm_terms_on_the_hand_computed_state():
+    qpos, qvel, ctrl = _state()
+    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",))
+    touching = np.zeros((1, 2, 4, 1), bool)
+    weights = CostConfig(norm="l2", running_scale=2.0)
+    got = evaluate(qpos, qvel, ctrl, touching, np.zeros((1, 2)), np.array([False]), plan, _reference(),
+                   weights).as_dict(0)
+    T, run, r12 = 2, 2.0, np.sqrt(NU)
+    expected = {
+        "height": run * 5 * T * 0.1,
+        "orientation": run * 10 * T * 0.2,
+        "joints": run * 5 * T * 0.2 * r12,
+        "lin_vel": run * T * np.hypot(5 * 0.5, 1 * 2.0),  # |diag(5, 1, 1) (v - v_des)|
+        "ang_vel": run * 1 * T * 3.0,
+        "joint_vel": run * 1e-2 * T * r12,
+        "ctrl": run * 1e-2 * T * 0.2 * r12,
+        "terminal_position": 200 * np.hypot(0.5, 0.1),
+        "terminal_orientation": 20 * 0.2,
+        "terminal_joints": 10 * 0.2 * r12,
+    }
+    for name, value in expected.items():
+        assert got[name] == pytest.approx(value, rel=1e-9), name
+
+
 def test_diverged_samples_cost_infinity():
     qpos, qvel, ctrl = _state()
     qpos = np.concatenate([qpos, qpos])

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from zoco import gap, robot, scene, solver, stance, tasks
 from zoco.cli import app
 from zoco.config import ConfigError
+from zoco import plan as plan_module
 from zoco.plan import ContactPlan
 
 runner = CliRunner()
@@ -121,7 +122,7 @@ def test_the_walls_are_within_reach_and_carry_the_robot(compiled):
     qpos, error = _feet_on_walls_pose(compiled, P["start_height"] + 0.25)
     assert error < 1e-4
     hips = qpos[7::3]
-    assert np.all(np.abs(hips) < 0.6)  # ~22 degrees of abduction, far inside the +-60 degree range
+    assert np.all(np.abs(hips) < 0.2)  # ~5 degrees of abduction, far inside the +-60 degree range
     model = compiled.model
     data = _data(compiled, qpos)
     ctrl = qpos[7:].copy()
@@ -150,6 +151,19 @@ def test_shipped_plan_validates_and_crosses_from_start_to_goal_on_the_walls():
         other = "wall_right" if WALL_OF[foot] == "wall_left" else "wall_left"
         assert other not in used
     assert ContactPlan.load(gap.plan_path()).patch_names == ("start", "wall_left", "wall_right", "goal")
+
+
+def test_shipped_plan_is_the_crossing_plan_design():
+    shipped = ContactPlan.load(gap.plan_path())
+    designed = gap.crossing_plan()
+    assert shipped.patch_names == designed.patch_names and np.array_equal(shipped.patch, designed.patch)
+
+
+def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
+    with pytest.raises(ValueError, match="cannot reach goal"):
+        gap.crossing_plan(speed=0.4)
+    with pytest.raises(ValueError, match="cannot reach goal"):
+        gap.crossing_plan(gait=plan_module.GAITS["trot"])  # lands a rear foot at 1.7 s, too early
 
 
 def test_default_and_contact_implicit_configs():

@@ -44,6 +44,8 @@ class CostConfig(_Strict):
     forbidden: float = Field(0.0, description="w_floor, per (step, body) contact with a forbidden patch")
     forbidden_patches: list[str] = Field(default_factory=list)
     running_scale: float = Field(1.0, description="multiplies the running and regularization sums")
+    norm: Literal["squared", "l2"] = Field("squared", description="each term's weighted squared l2 distance "
+                                           "to its reference, or the l2 distance itself")
 
 
 class CEMConfig(_Strict):

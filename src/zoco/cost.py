@@ -144,17 +144,31 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     tilt = orientation_error(quat)
     n = qpos.shape[0]
     terms = np.empty((n, len(TERMS)))
-    terms[:, 0] = run * w.height * _sum_sq(pos[..., 2] - reference.height, "nt->n")
-    terms[:, 1] = run * w.orientation * _sum_sq(tilt, "nt->n")
-    terms[:, 2] = run * w.joints * _sum_sq(joints - reference.joints, "ntj->n")
+    squared = w.norm == "squared"
+
+    def size(x: np.ndarray, spec: str) -> np.ndarray:
+        """Per sample: the sum over the steps of |x|^2 (`_sum_sq(x, spec)`), or of |x| (l2 norm)."""
+        if squared:
+            return _sum_sq(x, spec)
+        lhs = spec.split("->")[0]
+        per = "nt" if "t" in lhs else "n"
+        norms = np.sqrt(_sum_sq(x, f"{lhs}->{per}"))
+        return norms.sum(-1) if per == "nt" else norms
+
     dv = lin_vel - reference.v_des
-    terms[:, 3] = run * np.einsum("ntk,ntk,k->n", dv, dv, np.asarray(w.lin_vel))
-    terms[:, 4] = run * w.ang_vel * _sum_sq(ang_vel, "ntk->n")
-    terms[:, 5] = run * w.joint_vel * _sum_sq(joint_vel, "ntj->n")
-    terms[:, 6] = run * w.ctrl * _sum_sq(ctrl - reference.ctrl, "ntj->n")
-    terms[:, 7] = w.terminal_position * _sum_sq(pos[:, -1] - reference.goal, "nk->n")
-    terms[:, 8] = w.terminal_orientation * tilt[:, -1] ** 2
-    terms[:, 9] = w.terminal_joints * _sum_sq(joints[:, -1] - reference.joints, "nj->n")
+    terms[:, 0] = run * w.height * size(pos[..., 2] - reference.height, "nt->n")
+    terms[:, 1] = run * w.orientation * size(tilt, "nt->n")
+    terms[:, 2] = run * w.joints * size(joints - reference.joints, "ntj->n")
+    if squared:
+        terms[:, 3] = run * np.einsum("ntk,ntk,k->n", dv, dv, np.asarray(w.lin_vel))
+    else:  # the weights scale the components inside the norm: |diag(w) dv|
+        terms[:, 3] = run * size(dv * np.asarray(w.lin_vel), "ntk->n")
+    terms[:, 4] = run * w.ang_vel * size(ang_vel, "ntk->n")
+    terms[:, 5] = run * w.joint_vel * size(joint_vel, "ntj->n")
+    terms[:, 6] = run * w.ctrl * size(ctrl - reference.ctrl, "ntj->n")
+    terms[:, 7] = w.terminal_position * size(pos[:, -1] - reference.goal, "nk->n")
+    terms[:, 8] = w.terminal_orientation * size(tilt[:, -1], "n->n")
+    terms[:, 9] = w.terminal_joints * size(joints[:, -1] - reference.joints, "nj->n")
     mismatch = contact_mismatch(touching, plan)
     contact_errors = mismatch.sum((-1, -2))
     terms[:, 10] = w.contact * contact_errors

@@ -12,9 +12,13 @@ The start platform ends at x = 0, the goal platform begins at x = l_gap. Each wa
 upper face is inclined by `wall_angle` from horizontal and faces the centre line, so a foot
 pressing on it gets a force pointing up and inward; the two walls together can carry the robot.
 The faces cross the start platform's top height at |y| = `wall_distance` and span from
-`wall_depth` below to `wall_height` above that height. The defaults keep the walls' lower edges
-outside the feet's standing track (|y| = 0.15 m), so a robot that walks straight off the edge
-misses them and falls to the floor: the walls help only a robot that reaches out to them.
+`wall_depth` below to `wall_height` above that height. With the defaults the lower edges lie at
+|y| = 0.14 m, just inside the feet's standing track (foot centres at |y| = 0.15 m): a foot stepping
+straight ahead lands on the face 1 cm above its lower edge, 3 cm below the platforms' tops, and
+stepping out puts it higher up the face. Walls 0.24 m out (the first version's default, lower
+edges at 0.20 m) need ~22 degrees of abduction in that pose, and the solver did not find them: a
+foot touched such a wall only when its hip target moved 0.5-0.6 rad out, three to four standard
+deviations of CEM's initial sampling (README, gap section).
 
 The robot starts with its base `start_offset` behind the start edge (front feet ~4 cm from it).
 """
@@ -28,6 +32,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from zoco.config import ConfigError, SolveConfig
+from zoco.plan import GAITS, ContactPlan, Gait
+from zoco.robot import FEET, HIP_X
 from zoco.scene import Patch, Scene
 
 if TYPE_CHECKING:
@@ -36,7 +42,7 @@ if TYPE_CHECKING:
 DEFAULTS: dict[str, float] = {
     "gap_length": 0.75,  # l_gap, start edge (x = 0) to goal edge
     "wall_angle": 45.0,  # alpha, wall faces' inclination from horizontal (deg)
-    "wall_distance": 0.24,  # |y| where the faces cross the start platform's top height
+    "wall_distance": 0.18,  # |y| where the faces cross the start platform's top height
     "wall_height": 0.25,  # faces rise this far above the start platform's top
     "wall_depth": 0.04,  # and reach this far below it
     "wall_thickness": 0.05,
@@ -46,8 +52,9 @@ DEFAULTS: dict[str, float] = {
     "platform_width": 1.2,  # y extent of each platform
     "start_offset": 0.24,  # base's initial distance behind the start edge
 }
-"""Scene parameters (m; `wall_angle` in degrees). With these, a foot reaches a wall with ~22
-degrees of hip abduction and the base 3 cm below its standing height (tests/test_gap.py)."""
+"""Scene parameters (m; `wall_angle` in degrees). With these, a foot reaches the wall's face at the
+platforms' height with ~5 degrees of hip abduction and the base 3 cm below its standing height
+(tests/test_gap.py)."""
 
 PATCHES = ("start", "wall_left", "wall_right", "goal", "floor")
 
@@ -83,6 +90,46 @@ def scene_params(params: dict[str, float]) -> dict[str, float]:
     if p["start_offset"] >= p["platform_length"]:
         raise ConfigError("gap scene: start_offset must be shorter than platform_length")
     return p
+
+
+def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bound"], speed: float = 0.62,
+                  ramp: float = 0.5, reach: float = 0.18, margin: float = 0.03, horizon: int = 200,
+                  dt: float = 0.01) -> ContactPlan:
+    """A contact plan of the crossing: `gait`'s timing, and for every stance the most advanced patch
+    the foot can reach while the base moves as the Go2 can.
+
+    The base is assumed to start at rest at x = -start_offset and to accelerate uniformly to
+    `speed` (m/s) in `ramp` (s). A stance of a foot over [a, b) can use any foothold x within
+    `reach` of its hip both at touchdown (x <= hip(a) + reach) and at lift-off (x >= hip(b) - reach);
+    the plan picks the most advanced patch (goal, else the foot's side wall, else start) with a
+    foothold at least `margin` inside its x range. The first stance is on `start`. The default
+    bound puts both feet of a pair on the two walls at once and lands the rear pair on `goal` in
+    the last 0.05 s (the trot lands one rear foot too early to reach it); ValueError when a foot's
+    last stance cannot reach `goal`.
+    """
+    p = scene_params(params or {})
+    t = np.arange(horizon + 1) * dt
+    velocity = speed * np.minimum(t / ramp, 1.0)
+    base_x = -p["start_offset"] + np.concatenate([[0.0], np.cumsum(0.5 * (velocity[1:] + velocity[:-1]) * dt)])
+    gap = p["gap_length"]
+    stance = gait.plan(horizon, dt).patch >= 0
+    names = ("start", "wall_left", "wall_right", "goal")
+    patch = np.full((horizon, len(FEET)), -1)
+    for i, foot in enumerate(FEET):
+        hip = HIP_X if foot[0] == "F" else -HIP_X
+        wall = "wall_left" if foot[1] == "L" else "wall_right"
+        ranges = {"goal": (gap + margin, np.inf), wall: (margin, gap - margin), "start": (-np.inf, -margin)}
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], stance[:, i].astype(int), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            lo, hi = base_x[b] + hip - reach, base_x[a] + hip + reach
+            choice = "start" if a == 0 else next(
+                (n for n, (x0, x1) in ranges.items() if min(hi, x1) >= max(lo, x0)), None)
+            if choice is None:
+                raise ValueError(f"{foot}'s stance at steps [{a}, {b}) reaches no patch (only the gap)")
+            patch[a:b, i] = names.index(choice)
+        if patch[-1, i] != names.index("goal"):
+            raise ValueError(f"{foot}'s last stance cannot reach goal: base at {base_x[-1]:.2f} m at the end")
+    return ContactPlan(patch, names, dt)
 
 
 def gap_scene(**params: float) -> Scene:
@@ -121,9 +168,10 @@ def gap_scene(**params: float) -> Scene:
 
 
 def default_config() -> SolveConfig:
-    """Paper settings: the shipped plan, K = 1000, v_des = [0.5, 0, 0], Table II weights."""
+    """Paper settings: the shipped plan, K = 1000, v_des = [0.5, 0, 0], Table II weights as l2
+    norms (`cost.norm`; measured better here than the squared terms the gait tasks use)."""
     config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS))
-    return config.updated({"cem": {"iterations": 1000}})
+    return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2"}})
 
 
 def metrics(result: "SolveResult") -> dict[str, Any]:

@@ -34,6 +34,8 @@ FOOT_RADIUS = 0.022
 HOME_JOINTS = np.array([0.0, 0.9, -1.8] * 4)
 """Home joint angles (hip, thigh, calf per leg, legs in `FEET` order), rad."""
 HOME_HEIGHT = 0.27
+HIP_X = 0.1934
+"""Distance (m) along the trunk from its centre to the front and rear hips."""
 
 # Contact bits: robot geoms collide with world geoms only.
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
@@ -186,7 +188,7 @@ def add_go2(spec: mujoco.MjSpec, options: RobotOptions = RobotOptions()) -> mujo
         left = leg[1] == "L"
         side = "left" if left else "right"
         sy = 1.0 if left else -1.0
-        hip = base.add_body(name=f"{leg}_hip", pos=(0.1934 if front else -0.1934, sy * 0.0465, 0))
+        hip = base.add_body(name=f"{leg}_hip", pos=(HIP_X if front else -HIP_X, sy * 0.0465, 0))
         _set_inertial(hip, _HIP_INERTIAL[leg])
         _add_leg_joint(hip, leg, "hip", axis=(1, 0, 0))
         _collision_geom(hip, full, radius=0.046, pos=(0, sy * 0.08, 0))
