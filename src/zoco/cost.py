@@ -1,7 +1,10 @@
 """The trajectory cost: the paper's Table II plus the contact term of Eq. (3)-(4).
 
-Every term is a weighted *squared* l2 distance to its reference. With states x_1..x_T (the states
-the controls produce; x_0 is the same for every sample) and controls u_0..u_{T-1}:
+Every term is a weighted *squared* l2 distance to its reference (``norm: squared``, written out
+below), or with ``norm: l2`` the l2 distance itself (|x| for |x|^2; the velocity term becomes
+|diag(w_lin_vel) (v_t - v_des)|), as the paper's "weighted sum of l2 norms" can also be read. With
+states x_1..x_T (the states the controls produce; x_0 is the same for every sample) and controls
+u_0..u_{T-1}:
 
 running, summed over t = 1..T and multiplied by ``running_scale``:
     w_height (z_t - h_nom)^2 + w_orientation angle(q_t, q_upright)^2 + w_joints |qj_t - qj_nom|^2
