@@ -95,17 +95,19 @@ def compare(task: str, n: int, horizon: int, iterations: int, threads: int, mode
     """(b) and (a) alternating, on the same controls; returns (median steps/s of a, of b, result of b)."""
     problem = solver.build_problem(_config(task, n, horizon, iterations, threads, model))
     stepping = SteppingAlone(problem, n, horizon, threads)
-    with create_backend("cpu", problem.compiled, problem.stance, horizon, threads) as backend:
-        ctrl = backend.control_buffer(n)  # the solver writes every iteration's controls here
-        marks, alone = [time.perf_counter()], []
+    try:
+        with create_backend("cpu", problem.compiled, problem.stance, horizon, threads) as backend:
+            ctrl = backend.control_buffer(n)  # the solver writes every iteration's controls here
+            marks, alone = [time.perf_counter()], []
 
-        def between_iterations(record: dict) -> None:
-            marks.append(time.perf_counter())  # (b) ends
-            alone.append(stepping.seconds(ctrl))
-            marks.append(time.perf_counter())  # the next (b) starts
+            def between_iterations(record: dict) -> None:
+                marks.append(time.perf_counter())  # (b) ends
+                alone.append(stepping.seconds(ctrl))
+                marks.append(time.perf_counter())  # the next (b) starts
 
-        result = solver.run(problem, backend=backend, on_iteration=between_iterations)
-    stepping.close()
+            result = solver.run(problem, backend=backend, on_iteration=between_iterations)
+    finally:
+        stepping.close()
     zoco = np.array(marks[1::2]) - np.array(marks[:-1:2])
     return n * horizon / np.median(alone), n * horizon / np.median(zoco), result
 

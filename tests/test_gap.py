@@ -13,8 +13,7 @@ from typer.testing import CliRunner
 from zoco import gap, robot, scene, solver, stance, tasks
 from zoco.cli import app
 from zoco.config import ConfigError
-from zoco import plan as plan_module
-from zoco.plan import ContactPlan
+from zoco.plan import GAITS, ContactPlan
 
 runner = CliRunner()
 P = gap.DEFAULTS
@@ -163,7 +162,9 @@ def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
     with pytest.raises(ValueError, match="cannot reach goal"):
         gap.crossing_plan(speed=0.4)
     with pytest.raises(ValueError, match="cannot reach goal"):
-        gap.crossing_plan(gait=plan_module.GAITS["trot"])  # lands a rear foot at 1.7 s, too early
+        gap.crossing_plan(gait=GAITS["trot"])  # lands a rear foot at 1.7 s, too early
+    with pytest.raises(ValueError, match=r"FL's stance at steps \[70, 100\): no foothold within 0.05 m"):
+        gap.crossing_plan(reach=0.05)  # the base moves more than 2 reach during the stance
 
 
 def test_default_and_contact_implicit_configs():

@@ -113,7 +113,7 @@ def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bo
     base_x = -p["start_offset"] + np.concatenate([[0.0], np.cumsum(0.5 * (velocity[1:] + velocity[:-1]) * dt)])
     gap = p["gap_length"]
     stance = gait.plan(horizon, dt).patch >= 0
-    names = ("start", "wall_left", "wall_right", "goal")
+    names = tuple(name for name in PATCHES if name != "floor")
     patch = np.full((horizon, len(FEET)), -1)
     for i, foot in enumerate(FEET):
         hip = HIP_X if foot[0] == "F" else -HIP_X
@@ -125,7 +125,8 @@ def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bo
             choice = "start" if a == 0 else next(
                 (n for n, (x0, x1) in ranges.items() if min(hi, x1) >= max(lo, x0)), None)
             if choice is None:
-                raise ValueError(f"{foot}'s stance at steps [{a}, {b}) reaches no patch (only the gap)")
+                raise ValueError(f"{foot}'s stance at steps [{a}, {b}): no foothold within {reach} m of the hip "
+                                 "at touchdown and at lift-off lies on a patch")
             patch[a:b, i] = names.index(choice)
         if patch[-1, i] != names.index("goal"):
             raise ValueError(f"{foot}'s last stance cannot reach goal: base at {base_x[-1]:.2f} m at the end")
