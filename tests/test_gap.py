@@ -161,6 +161,9 @@ def test_shipped_plan_is_the_crossing_plan_design():
 def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
     with pytest.raises(ValueError, match="cannot reach goal"):
         gap.crossing_plan(speed=0.4)
+    # a base at v_des from the first step travels v_des T = 1 m: the rear feet still end short of goal
+    with pytest.raises(ValueError, match="RL's last stance cannot reach goal: base at 0.76 m"):
+        gap.crossing_plan(speed=0.5, ramp=0.01)
     with pytest.raises(ValueError, match="cannot reach goal"):
         gap.crossing_plan(gait=GAITS["trot"])  # lands a rear foot at 1.7 s, too early
     with pytest.raises(ValueError, match=r"FL's stance at steps \[70, 100\): no foothold within 0.05 m"):

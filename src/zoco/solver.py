@@ -182,7 +182,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             stepping_before = backend.stepping_time
             result = backend.rollout(ctrl)
             t3 = clock()
-            forbidden = _forbidden_contacts(problem, result.robot_contacts)
+            forbidden = forbidden_contacts(problem, result.robot_contacts)
             scores = cost.CostBreakdown.concatenate(blocks.map(lambda b: cost.evaluate(
                 result.qpos[b], result.qvel[b], ctrl[b], result.touching[b], forbidden[b], result.diverged[b],
                 problem.plan, problem.reference, config.cost)))
@@ -222,7 +222,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted, backend.describe())
 
 
-def _forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:
+def forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:
     """`(N, T)` number of robot bodies touching a forbidden patch."""
     names = problem.compiled.scene.robot_contact_patches
     cols = [names.index(p) for p in problem.config.cost.forbidden_patches]

@@ -15,6 +15,10 @@ import numpy as np
 from zoco.scene import CompiledScene
 from zoco.stance import Stance
 
+DIVERGENCE_LIMIT = 1e10
+"""mjMAXVAL: C MuJoCo resets a simulation whose qpos, qvel or qacc exceed it; the GPU backends flag
+those rollouts as diverged the same way."""
+
 
 @dataclass
 class RolloutResult:

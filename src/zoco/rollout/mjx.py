@@ -43,9 +43,8 @@ import numpy as np
 from jax import numpy as jp
 from mujoco import mjx
 
-from zoco.rollout.base import RolloutBackend, RolloutResult, found_sensor_table, unpack_found
+from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult, found_sensor_table, unpack_found
 
-_MAXVAL = 1e10  # mjMAXVAL: C MuJoCo resets the simulation when qpos, qvel or qacc exceed it
 
 
 def gpu_available() -> bool:
@@ -141,7 +140,7 @@ def _rollout(mx: mjx.Model, d0: mjx.Data, ctrl: jax.Array, sensors: _ContactSens
 
 
 def _bad(x: jax.Array) -> jax.Array:
-    return ~jp.all(jp.isfinite(x) & (jp.abs(x) < _MAXVAL))
+    return ~jp.all(jp.isfinite(x) & (jp.abs(x) < DIVERGENCE_LIMIT))
 
 
 def _implicitfast_step(mx: mjx.Model, d: mjx.Data) -> mjx.Data:

@@ -23,9 +23,8 @@ wp.config.log_level = max(wp.config.log_level, wp.LOG_WARNING)
 
 import mujoco_warp as mjw
 
-from zoco.rollout.base import RolloutBackend, RolloutResult, found_sensor_table, unpack_found
+from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult, found_sensor_table, unpack_found
 
-_MAXVAL = 1e10  # mjMAXVAL: C MuJoCo resets the simulation when qpos, qvel or qacc exceed it
 # State that a rollout restores in every world (the rest of Data is recomputed by each step).
 _STATE_FIELDS = ("time", "qpos", "qvel", "act", "qacc_warmstart", "history", "plastic")
 
@@ -46,12 +45,12 @@ def _record(step: int, qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=flo
     for i in range(qpos.shape[1]):
         x = qpos[w, i]
         qpos_out[step, w, i] = x
-        if not (wp.abs(x) < _MAXVAL):  # also true for NaN
+        if not (wp.abs(x) < DIVERGENCE_LIMIT):  # also true for NaN
             bad = 1
     for i in range(qvel.shape[1]):
         x = qvel[w, i]
         qvel_out[step, w, i] = x
-        if not (wp.abs(x) < _MAXVAL and wp.abs(qacc[w, i]) < _MAXVAL):
+        if not (wp.abs(x) < DIVERGENCE_LIMIT and wp.abs(qacc[w, i]) < DIVERGENCE_LIMIT):
             bad = 1
     bad_out[step, w] = bad
 
