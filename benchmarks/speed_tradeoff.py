@@ -47,11 +47,9 @@ def main() -> None:
         ctrl = backend.control_buffer(len(controls))
         ctrl[:] = np.stack(list(controls.values()))
         res = backend.rollout(ctrl)
-    forbidden = solver.forbidden_contacts(problem, res.robot_contacts)
-    scores = cost.evaluate(res.qpos, res.qvel, ctrl, res.touching, forbidden, res.diverged, problem.plan,
-                           problem.reference, config.cost)
+    scores = solver.score(problem, res, ctrl)
     print(f"\nevery solution scored under {args.task}'s own cost (v_des {own:.2f}); difference to its own solution:")
-    terms = [i for i, name in enumerate(cost.TERMS) if np.any(scores.terms[:, i])]
+    terms = [i for i in range(len(cost.TERMS)) if np.any(scores.terms[:, i])]
     print(f"{'solved at':>10} {'total':>9} " + " ".join(f"{cost.TERMS[i]:>18}" for i in terms))
     for row, speed in enumerate(controls):
         delta = scores.terms[row] - scores.terms[0]

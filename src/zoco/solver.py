@@ -13,7 +13,7 @@ import numpy as np
 from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
 from zoco.config import SolveConfig
 from zoco.plan import ContactPlan
-from zoco.rollout import RolloutBackend, create_backend
+from zoco.rollout import RolloutBackend, RolloutResult, create_backend
 from zoco.rollout.base import default_threads
 from zoco.robot import RobotOptions
 from zoco.spline import KnotControls
@@ -182,10 +182,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             stepping_before = backend.stepping_time
             result = backend.rollout(ctrl)
             t3 = clock()
-            forbidden = forbidden_contacts(problem, result.robot_contacts)
-            scores = cost.CostBreakdown.concatenate(blocks.map(lambda b: cost.evaluate(
-                result.qpos[b], result.qvel[b], ctrl[b], result.touching[b], forbidden[b], result.diverged[b],
-                problem.plan, problem.reference, config.cost)))
+            scores = cost.CostBreakdown.concatenate(blocks.map(lambda b: score(problem, result, ctrl, b)))
             t4 = clock()
             i = int(np.argmin(scores.total))
             if scores.total[i] < best.cost:
@@ -222,11 +219,16 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted, backend.describe())
 
 
-def forbidden_contacts(problem: Problem, robot_contacts: np.ndarray) -> np.ndarray:
-    """`(N, T)` number of robot bodies touching a forbidden patch."""
+def score(problem: Problem, rollout: RolloutResult, ctrl: np.ndarray,
+          rows: slice = slice(None)) -> cost.CostBreakdown:
+    """Cost of the rolled-out samples `rows` under `problem`'s plan, references and weights;
+    `ctrl (N, T, nu)` are the controls that produced `rollout`."""
+    r = rollout
     names = problem.compiled.scene.robot_contact_patches
     cols = [names.index(p) for p in problem.config.cost.forbidden_patches]
-    return robot_contacts[..., cols].sum(-1)
+    forbidden = r.robot_contacts[rows][..., cols].sum(-1)  # (n, T) robot bodies touching a forbidden patch
+    return cost.evaluate(r.qpos[rows], r.qvel[rows], ctrl[rows], r.touching[rows], forbidden, r.diverged[rows],
+                         problem.plan, problem.reference, problem.config.cost)
 
 
 def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | Path | None = None,

@@ -46,7 +46,6 @@ from mujoco import mjx
 from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult, found_sensor_table, unpack_found
 
 
-
 def gpu_available() -> bool:
     """Whether JAX sees a GPU."""
     try:
