@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from zoco.plan import GAITS, NO_CONTACT, ContactPlan, Gait, PlanError
+from zoco.plan import GAITS, NO_CONTACT, ContactPlan, Gait, PlanError, segments
 
 
 def test_trot_preset_alternates_diagonal_pairs_after_the_initial_stance():
@@ -26,6 +26,11 @@ def test_pronk_and_bound_phase_relations():
     np.testing.assert_array_equal(bound[:, 0], bound[:, 1])
     np.testing.assert_array_equal(bound[:, 2], bound[:, 3])
     assert not np.array_equal(bound[:, 0], bound[:, 2])
+
+
+def test_segments_are_the_maximal_runs_of_equal_values():
+    assert segments(np.array([2, 2, -1, -1, -1, 0, 2])) == [(2, 0, 2), (-1, 2, 5), (0, 5, 6), (2, 6, 7)]
+    assert segments(np.array([True])) == [(1, 0, 1)]
 
 
 def test_plan_file_round_trip(tmp_path):

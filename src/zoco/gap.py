@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from zoco.config import ConfigError, SolveConfig
-from zoco.plan import GAITS, ContactPlan, Gait
+from zoco.plan import GAITS, ContactPlan, Gait, segments
 from zoco.robot import FEET, HIP_X
 from zoco.scene import Patch, Scene
 
@@ -119,8 +119,9 @@ def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bo
         hip = HIP_X if foot[0] == "F" else -HIP_X
         wall = "wall_left" if foot[1] == "L" else "wall_right"
         ranges = {"goal": (gap + margin, np.inf), wall: (margin, gap - margin), "start": (-np.inf, -margin)}
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], stance[:, i].astype(int), [0]])))
-        for a, b in zip(edges[::2], edges[1::2]):
+        for in_stance, a, b in segments(stance[:, i]):
+            if not in_stance:
+                continue
             lo, hi = base_x[b] + hip - reach, base_x[a] + hip + reach
             choice = "start" if a == 0 else next(
                 (n for n, (x0, x1) in ranges.items() if min(hi, x1) >= max(lo, x0)), None)

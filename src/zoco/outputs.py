@@ -21,6 +21,7 @@ import numpy as np
 
 from zoco.config import SolveConfig
 from zoco.metrics import summarize
+from zoco.plan import NO_CONTACT, segments
 from zoco.robot import FEET
 
 if TYPE_CHECKING:
@@ -78,7 +79,9 @@ def contact_chart(planned: np.ndarray, realized: np.ndarray, patch_names, patch_
         y = len(FEET) - 1 - row
         for values, height, alpha, grey in ((planned[:, row], 0.7, 0.45, _GREY_PLANNED),
                                             (realized[:, row], 0.22, 1.0, _GREY_REALIZED)):
-            for patch, start, stop in _runs(values):
+            for patch, start, stop in segments(values):
+                if patch == NO_CONTACT:
+                    continue
                 color = (*patch_colors[patch][:3], alpha) if multi else grey
                 ax.broken_barh([(start * dt, (stop - start) * dt)], (y - height / 2, height), color=color, lw=0)
     ax.set_yticks(range(len(FEET)), list(reversed(FEET)))
@@ -94,14 +97,6 @@ def contact_chart(planned: np.ndarray, realized: np.ndarray, patch_names, patch_
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def _runs(values: np.ndarray):
-    """Maximal runs of equal non-negative values: (value, start, stop)."""
-    edges = np.flatnonzero(np.diff(values)) + 1
-    starts = np.concatenate([[0], edges])
-    stops = np.concatenate([edges, [len(values)]])
-    return [(int(values[a]), int(a), int(b)) for a, b in zip(starts, stops) if values[a] >= 0]
 
 
 class ProgressDisplay:

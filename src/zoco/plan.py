@@ -41,6 +41,15 @@ class PlanError(ValueError):
     """An invalid contact plan or plan file; the message says what and where."""
 
 
+def segments(values: np.ndarray) -> list[tuple[int, int, int]]:
+    """Maximal runs of equal values of `values (T,)` as ``(value, start, stop)``, stop exclusive."""
+    values = np.asarray(values)
+    edges = np.flatnonzero(np.diff(values)) + 1
+    starts = np.concatenate([[0], edges])
+    stops = np.concatenate([edges, [len(values)]])
+    return [(int(values[a]), int(a), int(b)) for a, b in zip(starts, stops)]
+
+
 @dataclass(frozen=True)
 class ContactPlan:
     """Contact status and patch per step and foot.
@@ -96,14 +105,10 @@ class ContactPlan:
     def to_dict(self) -> dict[str, Any]:
         feet: dict[str, list[dict[str, Any]]] = {}
         for i, foot in enumerate(FEET):
-            column = self.patch[:, i]
-            edges = np.flatnonzero(np.diff(column)) + 1
-            starts = np.concatenate([[0], edges])
-            stops = np.concatenate([edges, [self.horizon]])
             feet[foot] = [
-                {"start": int(a), "stop": int(b), "patch": self.patch_names[column[a]]} if column[a] >= 0
-                else {"start": int(a), "stop": int(b), "contact": False}
-                for a, b in zip(starts, stops)
+                {"start": a, "stop": b, "patch": self.patch_names[value]} if value >= 0
+                else {"start": a, "stop": b, "contact": False}
+                for value, a, b in segments(self.patch[:, i])
             ]
         return {"horizon": self.horizon, "dt": self.dt, "patches": list(self.patch_names), "feet": feet}
 
