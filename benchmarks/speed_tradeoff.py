@@ -15,7 +15,7 @@ import argparse
 
 import numpy as np
 
-from zoco import cost, solver, tasks
+from zoco import cost, metrics, solver, tasks
 from zoco.rollout import create_backend
 
 
@@ -38,10 +38,9 @@ def main() -> None:
         result = solver.run(problem if speed == own else solver.build_problem(
             config.updated({"v_des": [speed, *config.v_des[1:]]})))
         controls[speed] = result.best.ctrl
-        distance = result.best.qpos[-1, 0] - problem.stance.base_pos[0]
-        error = result.best.contact_errors / problem.plan.patch.size
-        print(f"solved at v_des {speed:.2f}: forward distance {distance:.3f} m, mean contact error {error:.3f}",
-              flush=True)
+        summary = metrics.summarize(result)
+        print(f"solved at v_des {speed:.2f}: forward distance {summary['forward_distance_m']:.3f} m, "
+              f"mean contact error {summary['mean_contact_error']:.3f}", flush=True)
 
     with create_backend("cpu", problem.compiled, problem.stance, config.horizon, 1) as backend:
         ctrl = backend.control_buffer(len(controls))
