@@ -1,6 +1,10 @@
+import math
+
+import mujoco
+import numpy as np
 import pytest
 
-from zoco import scene, stance
+from zoco import gap, robot, scene, stance
 
 
 @pytest.fixture(scope="session")
@@ -8,3 +12,37 @@ def flat():
     """The flat scene compiled with default options, and its settled stance."""
     compiled = scene.build(scene.flat_scene())
     return compiled, stance.settle(compiled)
+
+
+@pytest.fixture(scope="session")
+def gap_compiled():
+    """The gap scene with its default parameters, compiled."""
+    return scene.build(gap.gap_scene())
+
+
+@pytest.fixture(scope="session")
+def front_feet_at_start_edge(gap_compiled):
+    """`place(angle)`: MjData of the gap scene with the robot in the pit facing `start` (yawed 180
+    degrees), both front foot spheres 1 mm into the start box around its top edge, `angle` (deg)
+    from straight above the edge (90: against the pit-facing side, 10 cm below the top, under the
+    walls); the rear feet in the air over the pit."""
+    model = gap_compiled.model
+
+    def forward(qpos):
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos
+        mujoco.mj_forward(model, data)
+        return data
+
+    def place(angle):
+        qpos = model.qpos0.copy()
+        qpos[3:7] = (0, 0, 0, 1)
+        qpos[7:] = robot.HOME_JOINTS
+        a = math.radians(angle)
+        centre = np.array([math.sin(a), 0.0, math.cos(a)]) * (robot.FOOT_RADIUS - 1e-3)
+        centre[2] += gap.DEFAULTS["start_height"] - (0.1 if angle == 90 else 0.0)
+        front = forward(qpos).geom_xpos[gap_compiled.foot_geoms[0]]
+        qpos[[0, 2]] += (centre - front)[[0, 2]]
+        return forward(qpos)
+
+    return place

@@ -100,6 +100,14 @@ def _contact_scene():
     return compiled, data, expected
 
 
+def _assert_reads_like_the_cpu_sensors(compiled, data, found):
+    """A backend's `found (S,)` for `data` gives the touching and robot contacts the CPU sensors give."""
+    touching, robot_contacts = base.unpack_found(compiled, np.asarray(found)[None, None])
+    expected_touching, expected_robot = compiled.read_contacts(data.sensordata)
+    np.testing.assert_array_equal(touching[0, 0], expected_touching)
+    np.testing.assert_array_equal(robot_contacts[0, 0], expected_robot)
+
+
 def test_mjx_contact_matching_counts_bodies_like_the_cpu_sensors():
     pytest.importorskip("jax")
     mjx = pytest.importorskip("mujoco.mjx")
@@ -108,6 +116,18 @@ def test_mjx_contact_matching_counts_bodies_like_the_cpu_sensors():
     compiled, data, expected = _contact_scene()
     found = _ContactSensors.of(compiled).found(mjx.put_data(compiled.model, data))
     np.testing.assert_array_equal(np.asarray(found), expected)
+
+
+@pytest.mark.parametrize("angle", [30, 60])
+def test_mjx_contact_matching_checks_the_face_like_the_cpu_sensors(gap_compiled, front_feet_at_start_edge, angle):
+    pytest.importorskip("jax")
+    mjx = pytest.importorskip("mujoco.mjx")
+    from zoco.rollout.mjx import _ContactSensors
+
+    data = front_feet_at_start_edge(angle)
+    found = _ContactSensors.of(gap_compiled).found(mjx.put_data(gap_compiled.model, data))
+    _assert_reads_like_the_cpu_sensors(gap_compiled, data, found)
+    assert np.asarray(found).sum() == (2 if angle == 30 else 0)
 
 
 _BATCH_OF_256 = """
@@ -148,22 +168,33 @@ def warp_result(problem, ctrl):
         return backend.rollout(ctrl)
 
 
-def test_warp_contact_matching_counts_bodies_like_the_cpu_sensors():
+def _warp_found(compiled, data):
+    """`(S,)` the Warp backend's contact counts for `data`, on Warp's CPU device."""
     wp = _warp()
     import mujoco_warp as mjw
 
     from zoco.rollout import warp as backend
 
-    compiled, data, expected = _contact_scene()
     with wp.ScopedDevice("cpu"):
         d = mjw.put_data(compiled.model, data)
-        tables = {k: wp.array(v, dtype=int) for k, v in base.found_sensor_table(compiled).items()}
-        found = wp.zeros((1, 1, len(expected)), dtype=int)
-        wp.launch(backend._count_contacts, dim=d.contact.dist.shape[0],
-                  inputs=[0, d.nacon, d.contact.geom, d.contact.dist, d.contact.includemargin, d.contact.worldid,
-                          tables["geom_body"], tables["obj_body"], tables["obj_id"], tables["ref_id"]],
+        sensors = backend.sensor_arrays(compiled)
+        found = wp.zeros((1, 1, sensors["obj_id"].shape[0]), dtype=int)
+        wp.launch(backend._count_contacts, dim=d.contact.dist.shape[0], inputs=backend.count_inputs(0, d, sensors),
                   outputs=[found])
-    np.testing.assert_array_equal(found.numpy()[0, 0], expected)
+    return found.numpy()[0, 0]
+
+
+def test_warp_contact_matching_counts_bodies_like_the_cpu_sensors():
+    compiled, data, expected = _contact_scene()
+    np.testing.assert_array_equal(_warp_found(compiled, data), expected)
+
+
+@pytest.mark.parametrize("angle", [30, 60])
+def test_warp_contact_matching_checks_the_face_like_the_cpu_sensors(gap_compiled, front_feet_at_start_edge, angle):
+    data = front_feet_at_start_edge(angle)
+    found = _warp_found(gap_compiled, data)
+    _assert_reads_like_the_cpu_sensors(gap_compiled, data, found)
+    assert found.sum() == (2 if angle == 30 else 0)
 
 
 # --- both against the CPU backend, with saturated position servos ---------------------------------

@@ -21,8 +21,8 @@ WALL_OF = {"FL": "wall_left", "RL": "wall_left", "FR": "wall_right", "RR": "wall
 
 
 @pytest.fixture(scope="module")
-def compiled():
-    return scene.build(gap.gap_scene())
+def compiled(gap_compiled):
+    return gap_compiled
 
 
 def _data(compiled, qpos):
@@ -43,7 +43,7 @@ def _face(compiled, data, wall, height=0.0):
 
 def _found(compiled, data):
     """`(n_ee, n_patches)` bool from the scene's found-contact sensors."""
-    return data.sensordata[compiled.foot_sensor_adr] > 0
+    return compiled.read_contacts(data.sensordata)[0]
 
 
 def test_patches_are_named_and_placed_as_specified(compiled):
@@ -93,6 +93,31 @@ def test_robot_starts_on_start_near_its_edge_and_touches_the_floor_when_dropped(
     mujoco.mj_forward(compiled.model, data)
     assert found.shape == (4, 5) and _found(compiled, data)[:, 4].all()
     assert data.sensordata[compiled.robot_sensor_adr].sum() == 4  # the four calves (feet's bodies)
+
+
+@pytest.mark.parametrize("angle, on_start", [(0, True), (30, True), (60, False), (90, False)])
+def test_a_foot_counts_on_a_box_patch_only_on_its_upper_face(compiled, front_feet_at_start_edge, angle, on_start):
+    data = front_feet_at_start_edge(angle)
+    start = compiled.patch_names.index("start")
+    np.testing.assert_array_equal(data.sensordata[compiled.foot_sensor_adr[:, start]] > 0, [1, 1, 0, 0])  # in contact
+    expected = np.zeros((4, len(gap.PATCHES)), bool)
+    expected[:2, start] = on_start  # but standing on `start` only within 45 degrees of its top's normal
+    np.testing.assert_array_equal(_found(compiled, data), expected)
+
+
+def test_a_foot_on_a_wall_slabs_end_does_not_count_as_on_the_wall(compiled):
+    qpos = compiled.model.qpos0.copy()
+    qpos[7:] = robot.HOME_JOINTS
+    data = _data(compiled, qpos)
+    # The end face of `wall_right` at x = 0 faces -x; press FR into it from behind, halfway up the face.
+    point, _ = _face(compiled, data, "wall_right", height=0.1)
+    point[0] = -(robot.FOOT_RADIUS - 1e-3)
+    point[1:] -= 0.01 * compiled.face_normals[compiled.patch_names.index("wall_right")][1:]  # inside the slab
+    qpos[:3] += point - data.geom_xpos[compiled.foot_geoms[robot.FEET.index("FR")]]
+    data = _data(compiled, qpos)
+    wall = compiled.patch_names.index("wall_right")
+    assert data.sensordata[compiled.foot_sensor_adr[robot.FEET.index("FR"), wall]] > 0
+    assert not _found(compiled, data)[:, wall].any()
 
 
 def _feet_on_walls_pose(compiled, base_z):

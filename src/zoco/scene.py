@@ -6,12 +6,19 @@ so threaded batch rollouts record which patches each foot touches at every step 
 simulator's own contact list. MuJoCo evaluates sensors before integrating, so the value recorded
 after step k describes the state before that step (see `zoco.rollout`).
 
+A patch is its geom's upper face (local +z): a foot touches a box patch only where the contact
+normal lies within the patch's `face_angle` of that face's normal, so a foot against a platform's
+side or on a wall slab's end does not count as standing on it. Box patches' foot sensors therefore
+also report the contact normal (``data="found normal"``); every contact with a plane has the plane's
+normal, so plane patches need no check and the flat scene's sensors are found counts only.
+
 Extra sensors can count contacts of the whole robot with a patch (``robot_contact_patches``),
 used by the contact-implicit baseline's penalty and by the gap task's metrics.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -40,6 +47,9 @@ class Patch:
         euler: XYZ Euler angles (deg) of the geom frame; a box rotated about x makes an inclined wall.
         rgba: colour, also used for this patch in contact charts.
         friction: sliding friction coefficient.
+        face_angle: a box patch counts a foot contact whose normal is at most this far (deg) from
+            its upper face's normal; 45 splits an edge between the top and the side it joins, 180
+            counts every face. Ignored for planes.
     """
 
     name: str
@@ -49,6 +59,16 @@ class Patch:
     euler: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rgba: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 1.0)
     friction: float = 1.0
+    face_angle: float = 45.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.face_angle <= 180.0:
+            raise ValueError(f"patch {self.name!r}: face_angle must be in [0, 180] degrees, got {self.face_angle}")
+
+    @property
+    def checks_face(self) -> bool:
+        """Whether contacts are filtered by their normal (box patches not counting every face)."""
+        return self.kind == "box" and self.face_angle < 180.0
 
     def top_height(self) -> float:
         """Height of the patch's upper surface at its centre (m); meaningful for level patches."""
@@ -123,9 +143,13 @@ class CompiledScene:
         model: the MuJoCo model.
         foot_geoms: geom ids of the feet, `(n_ee,)` in `robot.FEET` order.
         patch_geoms: geom ids of the patches, `(n_patches,)`.
-        foot_sensor_adr: sensordata address of the (foot, patch) "found" sensors, `(n_ee, n_patches)`.
+        foot_sensor_adr: sensordata address of the (foot, patch) "found" sensors, `(n_ee, n_patches)`;
+            for a patch that checks its face, the contact normal (foot to patch) follows at +1..+3.
         robot_sensor_adr: sensordata addresses of the whole-robot contact counters, one per body and
             per patch in `scene.robot_contact_patches`, `(n_robot_patches, n_bodies)`.
+        face_normals: world normal of each patch's upper face, `(n_patches, 3)`.
+        face_min_cos: cosine of each patch's `face_angle`, `(n_patches,)`; -inf where every
+            contact counts (planes, `face_angle` 180).
     """
 
     scene: Scene
@@ -133,11 +157,30 @@ class CompiledScene:
     foot_geoms: np.ndarray
     patch_geoms: np.ndarray
     foot_sensor_adr: np.ndarray
+    face_normals: np.ndarray
+    face_min_cos: np.ndarray
     robot_sensor_adr: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), int))
 
     @property
     def patch_names(self) -> tuple[str, ...]:
         return self.scene.patch_names
+
+    def read_contacts(self, sensordata: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Contacts from sensor values `(..., nsensordata)`: touching `(..., n_ee, n_patches)` bool
+        (found, and on the patch's face where it checks one) and robot_contacts
+        `(..., n_robot_patches)` int (number of robot bodies touching each robot-contact patch)."""
+        touching = sensordata[..., self.foot_sensor_adr] > 0
+        for j in np.flatnonzero(np.isfinite(self.face_min_cos)):
+            into_patch = sensordata[..., self.foot_sensor_adr[:, j, None] + np.arange(1, 4)]  # (..., n_ee, 3)
+            touching[..., j] &= on_face(-into_patch, self.face_normals[j], self.face_min_cos[j])
+        robot_contacts = (sensordata[..., self.robot_sensor_adr] > 0).sum(-1)
+        return touching, robot_contacts
+
+
+def on_face(normal: np.ndarray, face_normal: np.ndarray, min_cos: float) -> np.ndarray:
+    """Whether contact normals `(..., 3)` pointing out of a patch lie within the angle whose cosine
+    is `min_cos` of the patch's face normal `(3,)` (unit vectors); returns `(...)` bool."""
+    return normal @ face_normal >= min_cos
 
 
 def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions(),
@@ -179,12 +222,20 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
     _collide_by_pairs(spec)
     for foot in robot.FEET:
         for patch in scene.patches:
-            _add_found_sensor(spec, f"contact_{foot}_{patch.name}", mujoco.mjtObj.mjOBJ_GEOM, foot, patch.name)
+            _add_found_sensor(spec, f"contact_{foot}_{patch.name}", mujoco.mjtObj.mjOBJ_GEOM, foot, patch.name,
+                              normal=patch.checks_face)
     robot_bodies = [b.name for b in spec.bodies if b.name and b.name != "world"]
     for patch_name in scene.robot_contact_patches:
         for body in robot_bodies:
             _add_found_sensor(spec, f"robot_{body}_{patch_name}", mujoco.mjtObj.mjOBJ_BODY, body, patch_name)
     model = spec.compile()
+    patch_geoms = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, p) for p in scene.patch_names])
+    # Patches are world geoms: their frames are fixed, the face normal is the geom's z axis.
+    face_normals = np.empty((len(patch_geoms), 3))
+    for j, gid in enumerate(patch_geoms):
+        mujoco.mju_rotVecQuat(face_normals[j], np.array([0.0, 0.0, 1.0]), model.geom_quat[gid])
+    face_min_cos = np.array([math.cos(math.radians(p.face_angle)) if p.checks_face else -np.inf
+                             for p in scene.patches])
 
     def sensor_adr(name: str) -> int:
         return int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)])
@@ -197,8 +248,10 @@ def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions()
         scene=scene,
         model=model,
         foot_geoms=np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f) for f in robot.FEET]),
-        patch_geoms=np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, p) for p in scene.patch_names]),
+        patch_geoms=patch_geoms,
         foot_sensor_adr=foot_sensor_adr,
+        face_normals=face_normals,
+        face_min_cos=face_min_cos,
         robot_sensor_adr=robot_sensor_adr,
     )
 
@@ -240,10 +293,18 @@ def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
         geom.contype = geom.conaffinity = 0
 
 
-def _add_found_sensor(spec: mujoco.MjSpec, name: str, objtype: mujoco.mjtObj, objname: str, patch: str) -> None:
+_FOUND = 1 << mujoco.mjtConDataField.mjCONDATA_FOUND.value  # bits of the contact sensor's data attribute
+_NORMAL = 1 << mujoco.mjtConDataField.mjCONDATA_NORMAL.value
+
+
+def _add_found_sensor(spec: mujoco.MjSpec, name: str, objtype: mujoco.mjtObj, objname: str, patch: str,
+                      normal: bool = False) -> None:
+    """A contact sensor counting contacts of `objname` with `patch`; with `normal`, the first
+    contact's normal follows (pointing from the object to the patch; a foot sphere makes at most
+    one contact with a box)."""
     sensor = spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT)
     sensor.objtype = objtype
     sensor.objname = objname
     sensor.reftype = mujoco.mjtObj.mjOBJ_GEOM
     sensor.refname = patch
-    sensor.intprm = (1, 0, 1)  # data="found", no reduction, one slot: the number of matching contacts
+    sensor.intprm = (_FOUND | (_NORMAL if normal else 0), 0, 1)  # no reduction, one slot

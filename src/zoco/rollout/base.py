@@ -164,7 +164,10 @@ def found_sensor_table(compiled: CompiledScene) -> dict[str, np.ndarray]:
 
     Sensors are the `(n_ee, n_patches)` foot sensors then the `(n_robot_patches, n_bodies)` robot
     sensors, both flattened to S rows. Returns `obj_body (S,)` (1: the object is a body, matching
-    any of its geoms; 0: a geom), `obj_id (S,)`, `ref_id (S,)` (a geom) and `geom_body (ngeom,)`.
+    any of its geoms; 0: a geom), `obj_id (S,)`, `ref_id (S,)` (a geom), `geom_body (ngeom,)`, and
+    the face check of `CompiledScene.read_contacts`: a contact counts for sensor s only when its
+    normal pointing out of the reference geom has a dot product of at least `min_cos[s]` (float,
+    -inf: no check) with `face_normal[s]` (`(S, 3)` float).
     """
     model = compiled.model
     adr_to_id = {int(a): i for i, a in enumerate(model.sensor_adr)}
@@ -172,9 +175,12 @@ def found_sensor_table(compiled: CompiledScene) -> dict[str, np.ndarray]:
     ids = np.array([adr_to_id[int(a)] for a in adrs], dtype=int)
     if not np.all(model.sensor_reftype[ids] == mujoco.mjtObj.mjOBJ_GEOM):
         raise ValueError("contact sensors must name a geom as reference")
+    n_ee, n_robot = compiled.foot_sensor_adr.shape[0], compiled.robot_sensor_adr.size
+    face_normal = np.concatenate([np.tile(compiled.face_normals, (n_ee, 1)), np.zeros((n_robot, 3))])
+    min_cos = np.concatenate([np.tile(compiled.face_min_cos, n_ee), np.full(n_robot, -np.inf)])
     return {"obj_body": (model.sensor_objtype[ids] == mujoco.mjtObj.mjOBJ_BODY).astype(np.int32),
             "obj_id": model.sensor_objid[ids].astype(np.int32), "ref_id": model.sensor_refid[ids].astype(np.int32),
-            "geom_body": model.geom_bodyid.astype(np.int32)}
+            "geom_body": model.geom_bodyid.astype(np.int32), "face_normal": face_normal, "min_cos": min_cos}
 
 
 def unpack_found(compiled: CompiledScene, found: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -70,12 +70,7 @@ class CpuRollout(RolloutBackend):
         states = self._state[:, :horizon]
         qpos = states[..., 1:1 + model.nq]
         qvel = states[..., 1 + model.nq:1 + model.nq + model.nv]
-        sensors = self._sensordata[:, 1:]
-        touching = sensors[..., compiled.foot_sensor_adr] > 0
-        if compiled.robot_sensor_adr.size:
-            robot_contacts = (sensors[..., compiled.robot_sensor_adr] > 0).sum(-1)
-        else:
-            robot_contacts = np.zeros((*sensors.shape[:2], 0), dtype=np.int64)
+        touching, robot_contacts = compiled.read_contacts(self._sensordata[:, 1:])
         # MuJoCo resets a simulation whose state turns non-finite or huge to qpos0 and time 0 at
         # the next step, so the clock of the T + 1 simulated steps flags any divergence in x_1..x_T.
         clock_ok = np.abs(self._state[..., 0] - self._expected_time).max(-1) < 1e-6

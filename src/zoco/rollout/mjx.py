@@ -158,18 +158,25 @@ def _implicitfast_step(mx: mjx.Model, d: mjx.Data) -> mjx.Data:
 class _ContactSensors:
     """`found_sensor_table` as tuples (hashable: a jit static argument), evaluated on MJX's contact list.
 
-    Sensor s matches a contact when one geom is its object (a geom, or any geom of a body) and the
-    other its reference geom; its value is the number of matching contacts.
+    Sensor s matches a contact when one geom is its object (a geom, or any geom of a body), the
+    other its reference geom, and the contact's normal out of the reference passes its face check;
+    its value is the number of matching contacts.
     """
 
     obj_body: tuple[int, ...]
     obj_id: tuple[int, ...]
     ref_id: tuple[int, ...]
     geom_body: tuple[int, ...]
+    face_normal: tuple[tuple[float, float, float], ...]
+    min_cos: tuple[float, ...]
 
     @classmethod
     def of(cls, compiled) -> _ContactSensors:
-        return cls(**{k: tuple(int(x) for x in v) for k, v in found_sensor_table(compiled).items()})
+        table = found_sensor_table(compiled)
+        face_normal, min_cos = table.pop("face_normal"), table.pop("min_cos")
+        return cls(**{k: tuple(int(x) for x in v) for k, v in table.items()},
+                   face_normal=tuple(tuple(float(x) for x in n) for n in face_normal),
+                   min_cos=tuple(float(x) for x in min_cos))
 
     def found(self, d: mjx.Data) -> jax.Array:
         """`(S,)` int32 number of contacts matching each sensor."""
@@ -181,5 +188,9 @@ class _ContactSensors:
         obj_id, ref_id = np.array(self.obj_id)[:, None], np.array(self.ref_id)[:, None]
         obj = [jp.where(obj_body, body[None, :, k], geom[None, :, k]) == obj_id for k in (0, 1)]
         ref = [geom[None, :, k] == ref_id for k in (0, 1)]
-        match = ((obj[0] & ref[1]) | (obj[1] & ref[0])) & active[None]  # (S, C)
+        # The normal points from geom 0 to geom 1: out of the reference when the reference is geom 0.
+        along = jp.asarray(self.face_normal, contact.frame.dtype) @ contact.frame[:, 0].T  # (S, C)
+        min_cos = np.array(self.min_cos)[:, None]
+        on_face = [along >= min_cos, -along >= min_cos]
+        match = ((obj[0] & ref[1] & on_face[1]) | (obj[1] & ref[0] & on_face[0])) & active[None]  # (S, C)
         return match.sum(-1, dtype=jp.int32)

@@ -58,8 +58,10 @@ def _record(step: int, qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=flo
 @wp.kernel
 def _count_contacts(step: int, nacon: wp.array(dtype=int), geom: wp.array(dtype=wp.vec2i),
                     dist: wp.array(dtype=float), includemargin: wp.array(dtype=float),
-                    worldid: wp.array(dtype=int), geom_body: wp.array(dtype=int), obj_body: wp.array(dtype=int),
-                    obj_id: wp.array(dtype=int), ref_id: wp.array(dtype=int), found: wp.array3d(dtype=int)):
+                    frame: wp.array(dtype=wp.mat33), worldid: wp.array(dtype=int), geom_body: wp.array(dtype=int),
+                    obj_body: wp.array(dtype=int), obj_id: wp.array(dtype=int), ref_id: wp.array(dtype=int),
+                    face_normal: wp.array(dtype=wp.vec3), min_cos: wp.array(dtype=float),
+                    found: wp.array3d(dtype=int)):
     """Per contact: add one to every sensor it matches, `found (T + 1, nworld, S)` (dim: naconmax)."""
     c = wp.tid()
     if c >= nacon[0] or not (dist[c] < includemargin[c]):
@@ -67,14 +69,31 @@ def _count_contacts(step: int, nacon: wp.array(dtype=int), geom: wp.array(dtype=
     g = geom[c]
     if g[0] < 0 or g[1] < 0:  # flex contacts: not about geoms
         return
+    normal = frame[c][0]  # from geom 0 to geom 1
     for s in range(obj_id.shape[0]):
         o0 = g[0]
         o1 = g[1]
         if obj_body[s] != 0:
             o0 = geom_body[g[0]]
             o1 = geom_body[g[1]]
-        if (o0 == obj_id[s] and g[1] == ref_id[s]) or (o1 == obj_id[s] and g[0] == ref_id[s]):
+        along = wp.dot(normal, face_normal[s])  # the normal out of the reference when it is geom 0
+        if (o0 == obj_id[s] and g[1] == ref_id[s] and -along >= min_cos[s]) or (
+                o1 == obj_id[s] and g[0] == ref_id[s] and along >= min_cos[s]):
             wp.atomic_add(found, step, worldid[c], s, 1)
+
+
+def sensor_arrays(compiled) -> dict[str, wp.array]:
+    """`found_sensor_table` as Warp arrays on the current device."""
+    table = found_sensor_table(compiled)
+    arrays = {k: wp.array(table.pop(k), dtype=dtype) for k, dtype in (("face_normal", wp.vec3), ("min_cos", float))}
+    return {**arrays, **{k: wp.array(v, dtype=int) for k, v in table.items()}}
+
+
+def count_inputs(step: int, d: mjw.Data, sensors: dict[str, wp.array]) -> list:
+    """`_count_contacts`'s inputs for the contacts in `d` after `step`."""
+    c = d.contact
+    return [step, d.nacon, c.geom, c.dist, c.includemargin, c.frame, c.worldid,
+            *(sensors[k] for k in ("geom_body", "obj_body", "obj_id", "ref_id", "face_normal", "min_cos"))]
 
 
 class WarpRollout(RolloutBackend):
@@ -101,7 +120,7 @@ class WarpRollout(RolloutBackend):
         self._nconmax = nconmax
         with wp.ScopedDevice(self.device):
             self._m = mjw.put_model(model)
-            self._sensors = {k: wp.array(v, dtype=int) for k, v in found_sensor_table(compiled).items()}
+            self._sensors = sensor_arrays(compiled)
         self._batch = 0
         self._graph = None
         self.compile_time_s: dict[int, float] = {}
@@ -132,10 +151,7 @@ class WarpRollout(RolloutBackend):
             wp.copy(d.ctrl, self._ctrl[k])
             mjw.step(self._m, d)
             wp.launch(_record, dim=n, inputs=[k, d.qpos, d.qvel, d.qacc], outputs=[self._qpos, self._qvel, self._bad])
-            wp.launch(_count_contacts, dim=d.contact.dist.shape[0],
-                      inputs=[k, d.nacon, d.contact.geom, d.contact.dist, d.contact.includemargin,
-                              d.contact.worldid, s["geom_body"], s["obj_body"], s["obj_id"], s["ref_id"]],
-                      outputs=[self._found])
+            wp.launch(_count_contacts, dim=d.contact.dist.shape[0], inputs=count_inputs(k, d, s), outputs=[self._found])
 
     def _run(self) -> None:
         with wp.ScopedDevice(self.device):
