@@ -22,27 +22,27 @@ def gap_compiled():
 
 @pytest.fixture(scope="session")
 def front_feet_at_start_edge(gap_compiled):
-    """`place(angle)`: MjData of the gap scene with the robot in the pit facing `start` (yawed 180
-    degrees), both front foot spheres 1 mm into the start box around its top edge, `angle` (deg)
-    from straight above the edge (90: against the pit-facing side, 10 cm below the top, under the
-    walls); the rear feet in the air over the pit."""
-    model = gap_compiled.model
+    """`place(angle, compiled=gap_compiled)`: MjData of a gap scene with the robot in the pit facing
+    `start` (yawed 180 degrees), both front foot spheres 1 mm into the start box around its top
+    edge, `angle` (deg) from straight above the edge (90: against the pit-facing side, 10 cm below
+    the top, under the walls); the rear feet in the air over the pit."""
 
-    def forward(qpos):
+    def forward(model, qpos):
         data = mujoco.MjData(model)
         data.qpos[:] = qpos
         mujoco.mj_forward(model, data)
         return data
 
-    def place(angle):
+    def place(angle, compiled=gap_compiled):
+        model = compiled.model
         qpos = model.qpos0.copy()
         qpos[3:7] = (0, 0, 0, 1)
         qpos[7:] = robot.HOME_JOINTS
         a = math.radians(angle)
         centre = np.array([math.sin(a), 0.0, math.cos(a)]) * (robot.FOOT_RADIUS - 1e-3)
         centre[2] += gap.DEFAULTS["start_height"] - (0.1 if angle == 90 else 0.0)
-        front = forward(qpos).geom_xpos[gap_compiled.foot_geoms[0]]
+        front = forward(model, qpos).geom_xpos[compiled.foot_geoms[0]]
         qpos[[0, 2]] += (centre - front)[[0, 2]]
-        return forward(qpos)
+        return forward(model, qpos)
 
     return place

@@ -105,6 +105,15 @@ def test_a_foot_counts_on_a_box_patch_only_on_its_upper_face(compiled, front_fee
     np.testing.assert_array_equal(_found(compiled, data), expected)
 
 
+def test_face_angle_180_counts_every_face_of_a_box(front_feet_at_start_edge):
+    every_face = scene.build(gap.gap_scene(face_angle=180))
+    assert np.isneginf(every_face.face_min_cos).all() and every_face.model.nsensordata < 40  # found counts only
+    touching = _found(every_face, front_feet_at_start_edge(90, every_face))
+    assert touching[:2, 0].all() and not touching[2:].any()
+    with pytest.raises(ConfigError, match="face_angle"):
+        gap.gap_scene(face_angle=200)
+
+
 def test_a_foot_on_a_wall_slabs_end_does_not_count_as_on_the_wall(compiled):
     qpos = compiled.model.qpos0.copy()
     qpos[7:] = robot.HOME_JOINTS

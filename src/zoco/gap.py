@@ -51,8 +51,9 @@ DEFAULTS: dict[str, float] = {
     "platform_length": 1.0,  # x extent of each platform
     "platform_width": 1.2,  # y extent of each platform
     "start_offset": 0.24,  # base's initial distance behind the start edge
+    "face_angle": 45.0,  # a foot counts on a platform or wall within this angle of its face's normal (deg; 180: any face)
 }
-"""Scene parameters (m; `wall_angle` in degrees). With these, a foot reaches the wall's face at the
+"""Scene parameters (m; `wall_angle` and `face_angle` in degrees). With these, a foot reaches the wall's face at the
 platforms' height with ~5 degrees of hip abduction and the base 3 cm below its standing height
 (tests/test_gap.py)."""
 
@@ -73,6 +74,8 @@ def scene_params(params: dict[str, float]) -> dict[str, float]:
     if unknown:
         raise ConfigError(f"gap scene: unknown scene_params {unknown}; known: {sorted(DEFAULTS)}")
     p = {**DEFAULTS, **params}
+    if not 0.0 <= p["face_angle"] <= 180.0:
+        raise ConfigError(f"gap scene: face_angle must be in [0, 180] degrees, got {p['face_angle']}")
     if not 0.0 < p["wall_angle"] <= 90.0:
         raise ConfigError(f"gap scene: wall_angle must be in (0, 90] degrees, got {p['wall_angle']}")
     positive = ["gap_length", "wall_thickness", "start_height", "goal_height", "platform_length",
@@ -151,16 +154,17 @@ def gap_scene(**params: float) -> Scene:
         normal = np.array([0.0, -side * math.sin(alpha), math.cos(alpha)])
         centre = np.array([gap / 2, side * face_mid_y, face_mid_z]) - half_t * normal
         return Patch(name, "box", tuple(centre), (gap / 2, face_width / 2, half_t), (side * p["wall_angle"], 0, 0),
-                     rgba=(0.85, 0.55, 0.25, 1) if side > 0 else (0.3, 0.65, 0.35, 1))
+                     rgba=(0.85, 0.55, 0.25, 1) if side > 0 else (0.3, 0.65, 0.35, 1), face_angle=p["face_angle"])
 
     return Scene(
         name="gap",
         patches=(
-            Patch("start", "box", (-length / 2, 0, hs / 2), (length / 2, width / 2, hs / 2), rgba=(0.3, 0.45, 0.8, 1)),
+            Patch("start", "box", (-length / 2, 0, hs / 2), (length / 2, width / 2, hs / 2), rgba=(0.3, 0.45, 0.8, 1),
+                  face_angle=p["face_angle"]),
             wall("wall_left", 1.0),
             wall("wall_right", -1.0),
             Patch("goal", "box", (gap + length / 2, 0, hg / 2), (length / 2, width / 2, hg / 2),
-                  rgba=(0.6, 0.35, 0.7, 1)),
+                  rgba=(0.6, 0.35, 0.7, 1), face_angle=p["face_angle"]),
             Patch("floor", "plane", (gap / 2, 0, 0), (3.0, 3.0, 0.05), rgba=(0.75, 0.3, 0.3, 1)),
         ),
         start_xy=(-p["start_offset"], 0.0),

@@ -18,6 +18,7 @@ used by the contact-implicit baseline's penalty and by the gap task's metrics.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -170,17 +171,21 @@ class CompiledScene:
         (found, and on the patch's face where it checks one) and robot_contacts
         `(..., n_robot_patches)` int (number of robot bodies touching each robot-contact patch)."""
         touching = sensordata[..., self.foot_sensor_adr] > 0
-        for j in np.flatnonzero(np.isfinite(self.face_min_cos)):
-            into_patch = sensordata[..., self.foot_sensor_adr[:, j, None] + np.arange(1, 4)]  # (..., n_ee, 3)
-            touching[..., j] &= on_face(-into_patch, self.face_normals[j], self.face_min_cos[j])
+        if np.isfinite(self.face_min_cos).any():
+            along = (sensordata @ self._face_projection).reshape(touching.shape)
+            touching &= along >= self.face_min_cos
         robot_contacts = (sensordata[..., self.robot_sensor_adr] > 0).sum(-1)
         return touching, robot_contacts
 
-
-def on_face(normal: np.ndarray, face_normal: np.ndarray, min_cos: float) -> np.ndarray:
-    """Whether contact normals `(..., 3)` pointing out of a patch lie within the angle whose cosine
-    is `min_cos` of the patch's face normal `(3,)` (unit vectors); returns `(...)` bool."""
-    return normal @ face_normal >= min_cos
+    @functools.cached_property
+    def _face_projection(self) -> np.ndarray:
+        """`(nsensordata, n_ee * n_patches)`: sensor values -> each foot contact's normal out of the
+        patch, projected on the patch's face normal (0 for patches without a normal)."""
+        projection = np.zeros((self.model.nsensordata, self.foot_sensor_adr.size))
+        for column, ((_, j), adr) in enumerate(np.ndenumerate(self.foot_sensor_adr)):
+            if np.isfinite(self.face_min_cos[j]):
+                projection[adr + 1:adr + 4, column] = -self.face_normals[j]  # the sensor's normal points into the patch
+        return projection
 
 
 def build(scene: Scene, robot_options: robot.RobotOptions = robot.RobotOptions(),
