@@ -269,7 +269,8 @@ def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
     and sphere-box tests themselves: 3 % fewer instructions per step on flat ground, 4 % less wall
     time, 17 % less in the gap scene (README). Each pair gets the parameters MuJoCo's contact mixing
     gives the two geoms (the higher priority's condim, friction, solref and solimp, else the larger
-    condim and friction and the solmix-weighted solref and solimp; the larger margin and gap), so
+    condim and friction and the mean solref and solimp, MuJoCo's default rules `mjFRICMIX_MAX` and
+    `mjSOLMIX_AVERAGE`, equal per-geom solmix weights before 4.1; the larger margin and gap), so
     the contacts are the same: trajectories on the flat floor are bit-identical; where several
     contacts are active, their order in the contact list can change the last bits.
     """
@@ -286,10 +287,8 @@ def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
                 condim, friction, solref, solimp = high.condim, high.friction, high.solref, high.solimp
             else:
                 condim, friction = max(geom.condim, patch.condim), np.maximum(geom.friction, patch.friction)
-                total = geom.solmix + patch.solmix
-                mix = geom.solmix / total if total >= mujoco.mjMINVAL else 0.5
-                solref = mix * geom.solref + (1 - mix) * patch.solref
-                solimp = mix * geom.solimp + (1 - mix) * patch.solimp
+                solref = 0.5 * (geom.solref + patch.solref)
+                solimp = 0.5 * (geom.solimp + patch.solimp)
             spec.add_pair(geomname1=geom.name, geomname2=patch.name, condim=condim,
                           friction=(friction[0], friction[0], friction[1], friction[2], friction[2]),
                           solref=solref, solimp=solimp, margin=max(geom.margin, patch.margin),

@@ -29,6 +29,8 @@ class Problem:
     plan: ContactPlan
     reference: cost.Reference
     controls: KnotControls
+    initial_mean: np.ndarray | None = None
+    """CEM's initial mean `(s, nu)` of normalized knots; None: the stance's servo targets."""
 
     @property
     def model(self):
@@ -160,7 +162,10 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     rng = np.random.default_rng(config.seed)
     blocks = _SampleBlocks(c.samples, config.threads or default_threads())
     nu = problem.model.nu
-    mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
+    if problem.initial_mean is None:
+        mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
+    else:
+        mean = problem.initial_mean.copy()
     dist = cem.Gaussian(mean, np.full_like(mean, c.init_std**2))
     knots = np.empty((c.samples, config.knots, nu))
     ctrl = backend.control_buffer(c.samples)
