@@ -101,3 +101,41 @@ def test_tasks_lists_the_gaits():
     assert result.exit_code == 0
     for name in ("trot", "pronk", "bound"):
         assert name in result.output
+
+
+def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
+    # Two samples at the mean (std ~0): one iteration scores the initial mean alone.
+    config = tmp_path / "config.yaml"
+    config.write_text("cem: {samples: 2, iterations: 1, init_std: 1.0e-9, min_std: 0.0}\n")
+
+    def final_cost(name, *options):
+        result = runner.invoke(app, ["solve", "trot", "--config", str(config), "--out", str(tmp_path / name),
+                                     "--quiet", *options])
+        assert result.exit_code == 0, result.output
+        return json.loads((tmp_path / name / "metrics.json").read_text())["final_cost"]
+
+    problem = solver.build_problem(zoco.get_task("trot").default_config())
+    crouched = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (20, 12)) + 0.2
+    np.savez(tmp_path / "crouched.npz", knots_normalized=crouched)
+    cold = final_cost("cold")
+    warm = final_cost("warm", "--warm-start", str(tmp_path / "crouched.npz"))
+    assert abs(warm - cold) > 0.1 * cold  # started elsewhere than at the stance
+    assert final_cost("again", "--warm-start", str(tmp_path / "warm")) == pytest.approx(warm, rel=1e-6)
+    assert yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())["warm_start"] == str(tmp_path / "warm")
+    warm_problem = solver.build_problem(problem.config.updated({"warm_start": str(tmp_path / "crouched.npz")}))
+    np.testing.assert_array_equal(warm_problem.initial_mean, crouched)
+
+
+def test_warm_start_errors_name_the_option(trot_run, tmp_path):
+    fewer_knots = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "--quiet", "--config",
+                                      str(_config_file(tmp_path, "knots: 10\n"))])
+    assert fewer_knots.exit_code == 2
+    assert "warm_start" in fewer_knots.output and "(20, 12)" in fewer_knots.output and "(10, 12)" in fewer_knots.output
+    missing = runner.invoke(app, ["solve", "trot", "--warm-start", str(tmp_path / "nothing"), "--quiet"])
+    assert missing.exit_code == 2 and "warm_start: cannot read" in missing.output
+
+
+def _config_file(directory, text):
+    path = directory / "config.yaml"
+    path.write_text(text)
+    return path

@@ -39,6 +39,8 @@ def solve(
     backend: Optional[str] = typer.Option(None, "--backend",
                                           help="rollout backend: cpu, mjx, warp or auto (a GPU backend if a GPU is present, else cpu)"),
     plan: Optional[Path] = typer.Option(None, "--plan", help="contact plan file (YAML/JSON) replacing the task's"),
+    warm_start: Optional[Path] = typer.Option(None, "--warm-start",
+                                              help="result directory whose best knots start CEM's mean"),
     contact_implicit: bool = typer.Option(False, "--contact-implicit",
                                           help="the task's contact-implicit baseline (gap: w_C = 0, w_floor = 7.5)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
@@ -59,7 +61,7 @@ def solve(
             config = tasks.contact_implicit(config)
         config = solver.apply_overrides(config, {
             "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "backend": backend,
-            "plan_file": str(plan) if plan else None})
+            "plan_file": str(plan) if plan else None, "warm_start": str(warm_start) if warm_start else None})
         problem = solver.build_problem(config)
         backend_choice = resolve_backend(config.backend)[1]  # says what auto picked; missing extras fail here
     except (ConfigError, PlanError, ValueError) as err:

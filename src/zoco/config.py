@@ -101,6 +101,8 @@ class SolveConfig(_Strict):
     v_des: Vec3 = (0.5, 0.0, 0.0)
     gait: Optional[GaitConfig] = None
     plan_file: Optional[str] = Field(None, description="contact plan file; overrides the gait")
+    warm_start: Optional[str] = Field(None, description="result directory (or its trajectory.npz) whose best "
+                                      "knots are CEM's initial mean; None: the stance's servo targets")
     scene_params: dict[str, float] = Field(default_factory=dict)
     cem: CEMConfig = Field(default_factory=CEMConfig)
     cost: CostConfig = Field(default_factory=CostConfig)

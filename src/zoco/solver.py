@@ -11,7 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
-from zoco.config import SolveConfig
+from zoco.config import ConfigError, SolveConfig
 from zoco.plan import ContactPlan
 from zoco.rollout import RolloutBackend, RolloutResult, create_backend
 from zoco.rollout.base import default_threads
@@ -65,7 +65,26 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
         height=stance.height, joints=stance.joints, ctrl=stance.ctrl, start=stance.base_pos,
         v_des=np.asarray(config.v_des, dtype=float), duration=config.horizon * m.timestep)
     controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
-    return Problem(config, compiled, stance, plan, reference, controls)
+    initial_mean = None
+    if config.warm_start is not None:
+        initial_mean = warm_start_knots(config.warm_start, (config.knots, compiled.model.nu))
+    return Problem(config, compiled, stance, plan, reference, controls, initial_mean)
+
+
+def warm_start_knots(source: str | Path, shape: tuple[int, int]) -> np.ndarray:
+    """The normalized knots `(s, nu)` of the best trajectory in a result directory (or its
+    trajectory.npz), checked against `shape`; ConfigError naming `warm_start` otherwise."""
+    path = Path(source)
+    path = path / "trajectory.npz" if path.is_dir() else path
+    try:
+        with np.load(path) as saved:
+            knots = saved["knots_normalized"]
+    except (OSError, KeyError, ValueError) as err:
+        raise ConfigError(f"warm_start: cannot read the knots of a zoco result from {path} ({err})") from None
+    if knots.shape != shape:
+        raise ConfigError(f"warm_start: {path} holds knots of shape {knots.shape} (knots x actuators); "
+                          f"this config needs {shape}")
+    return knots
 
 
 @dataclass
