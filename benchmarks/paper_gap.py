@@ -10,6 +10,11 @@ plan, trajectory, metrics, contact chart) goes under --out; the table also goes 
 Paper settings (the defaults) take many hours on a few CPU cores; a quick check:
 
     python benchmarks/paper_gap.py --samples 128 --iterations 50 --seeds 0 1 --threads 1
+
+Off the paper's settings, for probes: `--v-des` changes the gap's desired velocity, and
+`--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
+`--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
+section).
 """
 
 from __future__ import annotations
@@ -29,12 +34,13 @@ MODES = ("explicit", "implicit")
 
 
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
-            every: int = 50) -> dict:
+            v_des: float = 0.5, warm_start: Path | None = None, every: int = 50) -> dict:
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
-                                             "threads": threads})
+                                             "threads": threads, "v_des": (v_des, 0.0, 0.0),
+                                             "warm_start": str(warm_start) if warm_start else None})
     def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
         k = record["iteration"] + 1
         if k % every == 0 or k == iterations:
@@ -45,6 +51,16 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
     metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
     return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
         "goal_reached", "floor_contacts", "mean_contact_error", "wall_time_s", "forward_distance_m")}}
+
+
+def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
+                     out: Path) -> tuple[Path, dict]:
+    """The warm start of `--warm-bound`: the flat bound at `v_des`; its result directory and metrics."""
+    config = solver.apply_overrides(tasks.get_task("bound").default_config(), {
+        "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "v_des": (v_des, 0.0, 0.0)})
+    directory = out / f"bound-v{v_des:g}-seed{seed}"
+    metrics = outputs.write_result(solver.run(solver.build_problem(config)), directory)
+    return directory, metrics
 
 
 def table(rows: list[dict]) -> str:
@@ -73,15 +89,30 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None, help="rollout threads [default: all cores]")
     parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
     parser.add_argument("--out", type=Path, default=Path("runs/paper_gap"))
+    parser.add_argument("--v-des", type=float, default=0.5, help="the gap's forward v_des (m/s; paper: 0.5)")
+    parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
+                        help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
+    parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
     args = parser.parse_args()
 
     rows = []
     for seed in args.seeds:
+        warm_start = None
+        if args.warm_bound is not None:
+            warm_start, flat = solve_flat_bound(args.warm_bound, seed, args.samples, args.warm_iterations,
+                                                args.threads, args.out)
+            print(f"flat bound at {args.warm_bound:g} m/s, seed {seed}: mean contact error "
+                  f"{flat['mean_contact_error']:.3f}, distance {flat['distance_m']:.2f} m, {flat['wall_time_s']:.0f} s",
+                  flush=True)
         for mode in args.modes:
-            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out))
+            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
+                                warm_start))
             print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
-    text = f"gap, N = {args.samples}, K = {args.iterations}, {machine}\n\n{table(rows)}\n"
+    variant = f", v_des {args.v_des:g} m/s"
+    if args.warm_bound is not None:
+        variant += f", warm start: flat bound at {args.warm_bound:g} m/s, K = {args.warm_iterations}"
+    text = f"gap, N = {args.samples}, K = {args.iterations}{variant}, {machine}\n\n{table(rows)}\n"
     print("\n" + text)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.md").write_text(text)
