@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 import zoco
 from zoco import solver
 from zoco.cli import app
+from zoco.render import load_result
 
 runner = CliRunner()
 OUTPUTS = ("config.yaml", "plan.yaml", "trajectory.npz", "metrics.json", "history.csv", "contacts.png")
@@ -124,18 +125,16 @@ def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
     assert yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())["warm_start"] == str(tmp_path / "warm")
     warm_problem = solver.build_problem(problem.config.updated({"warm_start": str(tmp_path / "crouched.npz")}))
     np.testing.assert_array_equal(warm_problem.initial_mean, crouched)
+    (tmp_path / "crouched.npz").unlink()  # a result stays viewable without the file it started from
+    assert load_result(tmp_path / "warm").config.warm_start == str(tmp_path / "crouched.npz")
 
 
 def test_warm_start_errors_name_the_option(trot_run, tmp_path):
+    config = tmp_path / "config.yaml"
+    config.write_text("knots: 10\n")
     fewer_knots = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "--quiet", "--config",
-                                      str(_config_file(tmp_path, "knots: 10\n"))])
+                                      str(config)])
     assert fewer_knots.exit_code == 2
     assert "warm_start" in fewer_knots.output and "(20, 12)" in fewer_knots.output and "(10, 12)" in fewer_knots.output
     missing = runner.invoke(app, ["solve", "trot", "--warm-start", str(tmp_path / "nothing"), "--quiet"])
     assert missing.exit_code == 2 and "warm_start: cannot read" in missing.output
-
-
-def _config_file(directory, text):
-    path = directory / "config.yaml"
-    path.write_text(text)
-    return path

@@ -225,7 +225,9 @@ def load_result(path: str | Path) -> LoadedResult:
     with np.load(path / "trajectory.npz") as npz:
         traj = {k: npz[k] for k in npz.files}
     metrics = json.loads((path / "metrics.json").read_text()) if (path / "metrics.json").is_file() else {}
-    return LoadedResult(path, config, build_problem(config, visual=True), traj, metrics, read_history(path / "history.csv"))
+    # The model does not depend on CEM's initial mean: a warm-started result loads without its source file.
+    problem = build_problem(config.updated({"warm_start": None}), visual=True)
+    return LoadedResult(path, config, problem, traj, metrics, read_history(path / "history.csv"))
 
 
 def read_history(path: Path) -> list[dict[str, float]]:
