@@ -192,6 +192,37 @@ def test_shipped_plan_is_the_crossing_plan_design():
     assert shipped.patch_names == designed.patch_names and np.array_equal(shipped.patch, designed.patch)
 
 
+def _plan_of(config):
+    return tasks.contact_plan(config, gap.gap_scene(**config.scene_params))
+
+
+def test_plan_file_null_gives_the_crossing_plan_of_the_configs_gap_and_horizon():
+    config = tasks.get_task("gap").default_config().updated({"plan_file": None})
+    assert np.array_equal(_plan_of(config).patch, ContactPlan.load(gap.plan_path()).patch)  # the defaults: the shipped plan
+    shorter = config.updated({"scene_params": {"gap_length": 0.5}})
+    assert np.array_equal(_plan_of(shorter).patch, gap.crossing_plan({"gap_length": 0.5}).patch)
+    assert not np.array_equal(_plan_of(shorter).patch, _plan_of(config).patch)
+    longer = _plan_of(config.updated({"horizon": 250}))
+    assert longer.horizon == 250 and (np.array(longer.patch_names)[longer.patch[-1]] == "goal").all()
+    with pytest.raises(ConfigError, match=r"plan_file null: no crossing plan for this gap \(RL's last stance"):
+        _plan_of(config.updated({"scene_params": {"gap_length": 1.0}}))
+
+
+@pytest.mark.parametrize("changes, named", [({"scene_params": {"gap_length": 0.5}}, "gap_length 0.5"),
+                                            ({"scene_params": {"start_offset": 0.3}}, "start_offset 0.3"),
+                                            ({"horizon": 250, "knots": 25}, "horizon 250")])
+def test_the_shipped_plan_is_refused_for_a_geometry_it_was_not_made_for(changes, named):
+    config = tasks.get_task("gap").default_config().updated(changes)
+    with pytest.raises(ConfigError, match=f"made for gap_length 0.75, start_offset 0.24, horizon 200; this config "
+                                          f"has {named}. Set `plan_file: null`"):
+        _plan_of(config)
+
+
+def test_the_shipped_plan_stays_with_walls_moved():  # the walls are not part of the plan's design
+    moved = tasks.get_task("gap").default_config().updated({"scene_params": {**P, "wall_distance": 0.2}})
+    assert np.array_equal(_plan_of(moved).patch, ContactPlan.load(gap.plan_path()).patch)
+
+
 def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
     with pytest.raises(ValueError, match="cannot reach goal"):
         gap.crossing_plan(speed=0.4)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from importlib import resources
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -63,9 +64,36 @@ CONTACT_IMPLICIT: dict[str, Any] = {"cost": {"contact": 0.0, "forbidden": 7.5, "
 """Config changes of the paper's contact-implicit baseline: w_C = 0, w_floor = 7.5."""
 
 
+PLAN_GEOMETRY = ("gap_length", "start_offset")
+"""The scene parameters `crossing_plan` depends on; the shipped plan is made for their defaults."""
+
+
 def plan_path() -> str:
     """The shipped contact plan of the crossing (package data)."""
     return str(resources.files("zoco") / "data" / "gap_plan.yaml")
+
+
+def contact_plan(config: SolveConfig) -> ContactPlan:
+    """The config's plan file, or with ``plan_file: null`` the crossing plan (`crossing_plan`) of
+    its scene and horizon. ConfigError when the file is the shipped plan but the config's geometry
+    or horizon is not the one it was made for (it would ask for footholds that are not there)."""
+    if config.plan_file is None:
+        try:
+            return crossing_plan(config.scene_params, horizon=config.horizon, dt=config.model.timestep)
+        except ValueError as err:
+            raise ConfigError(f"plan_file null: no crossing plan for this gap ({err}); a longer horizon reaches "
+                              "further, or give a plan of your own with --plan") from None
+    if Path(config.plan_file).resolve() == Path(plan_path()).resolve():
+        p = scene_params(config.scene_params)
+        changed = [f"{key} {p[key]:g}" for key in PLAN_GEOMETRY if not math.isclose(p[key], DEFAULTS[key])]
+        if config.horizon != 200:
+            changed.append(f"horizon {config.horizon}")
+        if changed:
+            made_for = ", ".join(f"{key} {DEFAULTS[key]:g}" for key in PLAN_GEOMETRY)
+            raise ConfigError(f"plan_file: the shipped gap plan is made for {made_for}, horizon 200; this config has "
+                              f"{', '.join(changed)}. Set `plan_file: null` for the crossing plan of this "
+                              "geometry (zoco.gap.crossing_plan), or give a plan made for it with --plan")
+    return ContactPlan.load(Path(config.plan_file))
 
 
 def scene_params(params: dict[str, float]) -> dict[str, float]:

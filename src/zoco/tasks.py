@@ -22,6 +22,7 @@ class Task:
         default_config: the task's fully resolved default config.
         contact_implicit: config changes giving the task's contact-implicit baseline (None: it has none).
         metrics: task outcome numbers added to metrics.json, from a `SolveResult`.
+        plan: the task's contact plan for a config (None: the config's plan file, else its gait).
     """
 
     name: str
@@ -30,6 +31,7 @@ class Task:
     default_config: Callable[[], SolveConfig]
     contact_implicit: Optional[dict[str, Any]] = None
     metrics: Optional[Callable[[Any], dict[str, Any]]] = None
+    plan: Optional[Callable[[SolveConfig], ContactPlan]] = None
 
 
 def _flat_scene(params: dict[str, float]) -> scenes.Scene:
@@ -50,7 +52,8 @@ TASKS: dict[str, Task] = {
     "pronk": _gait_task("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
     "bound": _gait_task("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
     "gap": Task("gap", "cross a 0.75 m gap on two 45-degree side walls, shipped plan, K = 1000",
-                lambda params: gap.gap_scene(**params), gap.default_config, gap.CONTACT_IMPLICIT, gap.metrics),
+                lambda params: gap.gap_scene(**params), gap.default_config, gap.CONTACT_IMPLICIT, gap.metrics,
+                gap.contact_plan),
 }
 
 
@@ -69,12 +72,14 @@ def contact_implicit(config: SolveConfig) -> SolveConfig:
 
 
 def contact_plan(config: SolveConfig, scene: scenes.Scene) -> ContactPlan:
-    """The config's contact plan (its plan file, else its gait on the start patch), validated
-    against the scene and indexed in the scene's patch order."""
+    """The config's contact plan (the task's own, else its plan file, else its gait on the start
+    patch), validated against the scene and indexed in the scene's patch order."""
     dt = config.model.timestep
-    if config.plan_file is not None:
-        path = Path(config.plan_file)
-        plan = ContactPlan.load(path)
+    task = get_task(config.task)
+    if task.plan is not None:
+        plan = task.plan(config)
+    elif config.plan_file is not None:
+        plan = ContactPlan.load(Path(config.plan_file))
     elif config.gait is not None:
         g = config.gait
         plan = Gait(g.period, g.duty, g.offsets, g.stance_start, g.stance_end).plan(
