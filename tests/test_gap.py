@@ -198,7 +198,8 @@ def _plan_of(config):
 
 def test_plan_file_null_gives_the_crossing_plan_of_the_configs_gap_and_horizon():
     config = tasks.get_task("gap").default_config().updated({"plan_file": None})
-    assert np.array_equal(_plan_of(config).patch, ContactPlan.load(gap.plan_path()).patch)  # the defaults: the shipped plan
+    shipped = ContactPlan.load(gap.plan_path())
+    assert np.array_equal(_plan_of(config).patch, shipped.patch)  # the default geometry: the shipped plan
     shorter = config.updated({"scene_params": {"gap_length": 0.5}})
     assert np.array_equal(_plan_of(shorter).patch, gap.crossing_plan({"gap_length": 0.5}).patch)
     assert not np.array_equal(_plan_of(shorter).patch, _plan_of(config).patch)

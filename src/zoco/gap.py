@@ -92,7 +92,7 @@ def contact_plan(config: SolveConfig) -> ContactPlan:
             made_for = ", ".join(f"{key} {DEFAULTS[key]:g}" for key in PLAN_GEOMETRY)
             raise ConfigError(f"plan_file: the shipped gap plan is made for {made_for}, horizon 200; this config has "
                               f"{', '.join(changed)}. Set `plan_file: null` for the crossing plan of this "
-                              "geometry (zoco.gap.crossing_plan), or give a plan made for it with --plan")
+                              "geometry (zoco.gap.crossing_plan), or name a plan made for it (plan_file, or --plan)")
     return ContactPlan.load(Path(config.plan_file))
 
 
