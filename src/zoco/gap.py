@@ -82,7 +82,7 @@ def contact_plan(config: SolveConfig) -> ContactPlan:
             return crossing_plan(config.scene_params, horizon=config.horizon, dt=config.model.timestep)
         except ValueError as err:
             raise ConfigError(f"plan_file null: no crossing plan for this gap ({err}); a longer horizon reaches "
-                              "further, or give a plan of your own with --plan") from None
+                              "further, or name a plan of your own (plan_file, or --plan)") from None
     if Path(config.plan_file).resolve() == Path(plan_path()).resolve():
         p = scene_params(config.scene_params)
         changed = [f"{key} {p[key]:g}" for key in PLAN_GEOMETRY if not math.isclose(p[key], DEFAULTS[key])]
