@@ -83,17 +83,18 @@ def contact_plan(config: SolveConfig) -> ContactPlan:
         except ValueError as err:
             raise ConfigError(f"plan_file null: no crossing plan for this gap ({err}); a longer horizon reaches "
                               "further, or name a plan of your own (plan_file, or --plan)") from None
+    plan = ContactPlan.load(Path(config.plan_file))
     if Path(config.plan_file).resolve() == Path(plan_path()).resolve():
         p = scene_params(config.scene_params)
         changed = [f"{key} {p[key]:g}" for key in PLAN_GEOMETRY if not math.isclose(p[key], DEFAULTS[key])]
-        if config.horizon != 200:
+        if config.horizon != plan.horizon:
             changed.append(f"horizon {config.horizon}")
         if changed:
             made_for = ", ".join(f"{key} {DEFAULTS[key]:g}" for key in PLAN_GEOMETRY)
-            raise ConfigError(f"plan_file: the shipped gap plan is made for {made_for}, horizon 200; this config has "
-                              f"{', '.join(changed)}. Set `plan_file: null` for the crossing plan of this "
+            raise ConfigError(f"plan_file: the shipped gap plan is made for {made_for}, horizon {plan.horizon}; this "
+                              f"config has {', '.join(changed)}. Set `plan_file: null` for the crossing plan of this "
                               "geometry (zoco.gap.crossing_plan), or name a plan made for it (plan_file, or --plan)")
-    return ContactPlan.load(Path(config.plan_file))
+    return plan
 
 
 def scene_params(params: dict[str, float]) -> dict[str, float]:
