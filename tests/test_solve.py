@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from typer.testing import CliRunner
 import zoco
 from zoco import solver
 from zoco.cli import app
+from zoco.plan import GAITS
 from zoco.render import load_result
 
 runner = CliRunner()
@@ -127,6 +129,19 @@ def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
     np.testing.assert_array_equal(warm_problem.initial_mean, crouched)
     (tmp_path / "crouched.npz").unlink()  # a result stays viewable without the file it started from
     assert load_result(tmp_path / "warm").config.warm_start == str(tmp_path / "crouched.npz")
+
+
+def test_relative_paths_are_saved_absolute(tmp_path, monkeypatch):
+    """The saved config re-runs from any directory: --warm-start and --plan are resolved."""
+    monkeypatch.chdir(tmp_path)
+    Path("config.yaml").write_text("cem: {samples: 2, iterations: 1}\n")
+    GAITS["trot"].plan(200, 0.01).save("plan.yaml")
+    for name, options in (("first", []), ("second", ["--warm-start", "first", "--plan", "plan.yaml"])):
+        result = runner.invoke(app, ["solve", "trot", "-c", "config.yaml", "-o", name, "--quiet", *options])
+        assert result.exit_code == 0, result.output
+    saved = yaml.safe_load(Path("second/config.yaml").read_text())
+    assert saved["warm_start"] == str(tmp_path.resolve() / "first")
+    assert saved["plan_file"] == str(tmp_path.resolve() / "plan.yaml")
 
 
 def test_warm_start_errors_name_the_option(trot_run, tmp_path):
