@@ -7,11 +7,13 @@ one table row per run plus a summary per mode: goal reached, floor contacts, mea
 plan, trajectory, metrics, contact chart) goes under --out; the table also goes to
 --out/summary.md and the rows to --out/summary.json.
 
-Paper settings (the defaults) take many hours on a few CPU cores; a quick check:
+The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check:
 
     python benchmarks/paper_gap.py --samples 128 --iterations 50 --seeds 0 1 --threads 1
 
-Off the paper's settings, for probes: `--v-des` changes the gap's desired velocity, and
+The task's defaults are off the paper's cost in three measured ways (README, gap section): l2
+norms, v_des = 0.55 m/s and a running base-position term (w_position = 20); `--v-des 0.5
+--position 0` gives the paper's v_des and Table II's terms. For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
 section).
@@ -34,12 +36,15 @@ MODES = ("explicit", "implicit")
 
 
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
-            v_des: float = 0.5, warm_start: Path | None = None, every: int = 50) -> dict:
+            v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
+            every: int = 50) -> dict:
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
+    if position is not None:
+        config = config.updated({"cost": {"position": position}})
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
-                                             "threads": threads, "v_des": (v_des, 0.0, 0.0),
+                                             "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None})
     def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
         k = record["iteration"] + 1
@@ -89,7 +94,10 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None, help="rollout threads [default: all cores]")
     parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
     parser.add_argument("--out", type=Path, default=Path("runs/paper_gap"))
-    parser.add_argument("--v-des", type=float, default=0.5, help="the gap's forward v_des (m/s; paper: 0.5)")
+    parser.add_argument("--v-des", type=float, default=None,
+                        help="the gap's forward v_des (m/s) [default: the task's, 0.55; paper: 0.5]")
+    parser.add_argument("--position", type=float, default=None,
+                        help="w_position, running base-position weight [default: the task's, 20; Table II: 0]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
                         help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
     parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
@@ -106,10 +114,12 @@ def main() -> None:
                   flush=True)
         for mode in args.modes:
             rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                                warm_start))
+                                args.position, warm_start))
             print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
-    variant = f", v_des {args.v_des:g} m/s"
+    gap = tasks.get_task("gap").default_config()
+    variant = (f", v_des {gap.v_des[0] if args.v_des is None else args.v_des:g} m/s, w_position "
+               f"{gap.cost.position if args.position is None else args.position:g}")
     if args.warm_bound is not None:
         variant += f", warm start: flat bound at {args.warm_bound:g} m/s, K = {args.warm_iterations}"
     text = f"gap, N = {args.samples}, K = {args.iterations}{variant}, {machine}\n\n{table(rows)}\n"

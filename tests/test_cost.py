@@ -52,6 +52,7 @@ def test_each_cost_term_on_a_hand_computed_state():
         "terminal_joints": 10 * NU * 0.2**2,
         "contact": 7.5 * 2,
         "forbidden": 0.5 * 3,
+        "position": 0.0,  # not in Table II: off by default
     }
     assert list(got) == list(TERMS)
     for name, value in expected.items():
@@ -82,6 +83,19 @@ def test_l2_norm_terms_on_the_hand_computed_state():
     }
     for name, value in expected.items():
         assert got[name] == pytest.approx(value, rel=1e-9), name
+
+
+def test_running_position_term_tracks_the_straight_path_to_the_goal():
+    """Reference path p_0 + v_des t dt: (1.5, 2, 0.3) at t = 1 and (2, 2, 0.3) at t = 2 against the
+    base held at (1.5, 2, 0.4)."""
+    qpos, qvel, ctrl = _state()
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    touching = np.ones((1, 2, 4, 1), bool)
+    for norm, expected in (("squared", 0.1**2 + 0.5**2 + 0.1**2), ("l2", 0.1 + np.hypot(0.5, 0.1))):
+        weights = CostConfig(position=3.0, running_scale=2.0, norm=norm)
+        got = evaluate(qpos, qvel, ctrl, touching, np.zeros((1, 2)), np.array([False]), plan, _reference(),
+                       weights).as_dict(0)
+        assert got["position"] == pytest.approx(2.0 * 3.0 * expected, rel=1e-12), norm
 
 
 def test_diverged_samples_cost_infinity():

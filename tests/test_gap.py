@@ -238,7 +238,8 @@ def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
 
 def test_default_and_contact_implicit_configs():
     config = tasks.get_task("gap").default_config()
-    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.5, 0, 0)
+    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.55, 0, 0)
+    assert config.cost.norm == "l2" and config.cost.position == 20
     assert config.cost.contact == 7.5 and config.cost.forbidden == 0 and config.scene_params == P
     implicit = tasks.contact_implicit(config)
     assert implicit.cost.contact == 0 and implicit.cost.forbidden == 7.5 and implicit.cost.forbidden_patches == ["floor"]

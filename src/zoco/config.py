@@ -35,6 +35,7 @@ class CostConfig(_Strict):
     joints: float = 5.0
     lin_vel: Vec3 = (5.0, 1.0, 1.0)
     ang_vel: float = 1.0
+    position: float = Field(0.0, description="running base position toward p_0 + v_des t dt (not in Table II)")
     terminal_position: float = 200.0
     terminal_orientation: float = 20.0
     terminal_joints: float = 10.0

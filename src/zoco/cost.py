@@ -9,6 +9,7 @@ u_0..u_{T-1}:
 running, summed over t = 1..T and multiplied by ``running_scale``:
     w_height (z_t - h_nom)^2 + w_orientation angle(q_t, q_upright)^2 + w_joints |qj_t - qj_nom|^2
     + sum_k w_lin_vel[k] (v_t[k] - v_des[k])^2 + w_ang_vel |omega_t|^2
+    + w_position |p_t - (p_0 + v_des t dt)|^2   (not in Table II: weight 0 unless configured)
 regularization, summed likewise:
     w_joint_vel |qdot_j,t|^2 + w_ctrl |u_t - u_nom|^2
 terminal, on x_T:
@@ -62,9 +63,13 @@ class Reference:
         """p_0 + v_des T dt, `(3,)`."""
         return self.start + self.v_des * self.duration
 
+    def path(self, steps: int) -> np.ndarray:
+        """p_0 + v_des t dt for t = 1..T (T = `steps`, dt = duration / T), `(T, 3)`."""
+        return self.start + np.outer(np.arange(1, steps + 1) / steps, self.v_des * self.duration)
+
 
 TERMS = ("height", "orientation", "joints", "lin_vel", "ang_vel", "joint_vel", "ctrl",
-         "terminal_position", "terminal_orientation", "terminal_joints", "contact", "forbidden")
+         "terminal_position", "terminal_orientation", "terminal_joints", "contact", "forbidden", "position")
 """Names of the cost terms, in the order of `CostBreakdown.terms`."""
 
 
@@ -176,6 +181,7 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     contact_errors = mismatch.sum((-1, -2))
     terms[:, 10] = w.contact * contact_errors
     terms[:, 11] = w.forbidden * forbidden_contacts.sum(-1)
+    terms[:, 12] = run * w.position * size(pos - reference.path(pos.shape[1]), "ntk->n") if w.position else 0.0
     total = terms.sum(-1)
     bad = diverged | ~np.isfinite(total)
     total[bad] = np.inf

@@ -203,10 +203,12 @@ def gap_scene(**params: float) -> Scene:
 
 
 def default_config() -> SolveConfig:
-    """Paper settings: the shipped plan, K = 1000, v_des = [0.5, 0, 0], Table II weights as l2
-    norms (`cost.norm`; measured better here than the squared terms the gait tasks use)."""
-    config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS))
-    return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2"}})
+    """The shipped plan, K = 1000, and the paper's cost with three measured changes (README, gap
+    section): Table II's terms as l2 norms (`cost.norm`), a running base-position term toward
+    p_0 + v_des t (`cost.position` = 20; Table II has none), and v_des = [0.55, 0, 0] instead of
+    the paper's 0.5, the speed whose 2 s lead to the plan's last footholds on `goal`."""
+    config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS), v_des=(0.55, 0.0, 0.0))
+    return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0}})
 
 
 def metrics(result: "SolveResult") -> dict[str, Any]:
