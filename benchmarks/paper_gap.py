@@ -87,6 +87,7 @@ def table(rows: list[dict]) -> str:
 
 
 def main() -> None:
+    gap = tasks.get_task("gap").default_config()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", "-n", type=int, default=1024, help="N, samples per iteration")
     parser.add_argument("--iterations", "-k", type=int, default=1000, help="K, CEM iterations")
@@ -95,9 +96,10 @@ def main() -> None:
     parser.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES))
     parser.add_argument("--out", type=Path, default=Path("runs/paper_gap"))
     parser.add_argument("--v-des", type=float, default=None,
-                        help="the gap's forward v_des (m/s) [default: the task's, 0.55; paper: 0.5]")
+                        help=f"the gap's forward v_des (m/s) [default: the task's, {gap.v_des[0]:g}; paper: 0.5]")
     parser.add_argument("--position", type=float, default=None,
-                        help="w_position, running base-position weight [default: the task's, 20; Table II: 0]")
+                        help=f"w_position, running base-position weight [default: the task's, {gap.cost.position:g}; "
+                             "Table II: 0]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
                         help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
     parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
@@ -117,7 +119,6 @@ def main() -> None:
                                 args.position, warm_start))
             print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
-    gap = tasks.get_task("gap").default_config()
     variant = (f", v_des {gap.v_des[0] if args.v_des is None else args.v_des:g} m/s, w_position "
                f"{gap.cost.position if args.position is None else args.position:g}")
     if args.warm_bound is not None:
