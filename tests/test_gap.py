@@ -232,13 +232,13 @@ def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
         gap.crossing_plan(speed=0.5, ramp=0.01)
     with pytest.raises(ValueError, match="cannot reach goal"):
         gap.crossing_plan(gait=GAITS["trot"])  # lands a rear foot at 1.7 s, too early
-    with pytest.raises(ValueError, match=r"FL's stance at steps \[70, 100\): no foothold within 0.05 m"):
+    with pytest.raises(ValueError, match=r"FL's stance at steps \[61, 87\): no foothold within 0.05 m"):
         gap.crossing_plan(reach=0.05)  # the base moves more than 2 reach during the stance
 
 
 def test_default_and_contact_implicit_configs():
     config = tasks.get_task("gap").default_config()
-    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.55, 0, 0)
+    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.65, 0, 0)
     assert config.cost.norm == "l2" and config.cost.position == 20
     assert config.cost.contact == 7.5 and config.cost.forbidden == 0 and config.scene_params == P
     implicit = tasks.contact_implicit(config)

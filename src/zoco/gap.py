@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from zoco.config import ConfigError, SolveConfig
-from zoco.plan import GAITS, ContactPlan, Gait, segments
+from zoco.plan import ContactPlan, Gait, segments
 from zoco.robot import FEET, HIP_X
 from zoco.scene import Patch, Scene
 
@@ -63,6 +63,13 @@ PATCHES = ("start", "wall_left", "wall_right", "goal", "floor")
 CONTACT_IMPLICIT: dict[str, Any] = {"cost": {"contact": 0.0, "forbidden": 7.5, "forbidden_patches": ["floor"]}}
 """Config changes of the paper's contact-implicit baseline: w_C = 0, w_floor = 7.5."""
 
+
+CROSSING_GAIT = Gait(period=0.45, duty=0.6, offsets=(0.0, 0.0, 0.5, 0.5), stance_start=0.15, stance_end=0.15)
+"""The crossing plan's timing: a bound (front pair, then rear pair) faster than the gait preset's
+(0.45 s period, 0.15 s of initial stance), ending with 0.15 s of all feet in stance, so that the rear
+pair lands on `goal` at 1.73 s and stands there for the last 0.27 s. The preset bound (0.5 s period)
+lands it only in the last 0.05 s, too short for the contact term to pay for getting there (README,
+gap section)."""
 
 PLAN_GEOMETRY = ("gap_length", "start_offset")
 """The scene parameters `crossing_plan` depends on; the shipped plan is made for their defaults."""
@@ -124,7 +131,7 @@ def scene_params(params: dict[str, float]) -> dict[str, float]:
     return p
 
 
-def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bound"], speed: float = 0.62,
+def crossing_plan(params: dict[str, float] | None = None, gait: Gait = CROSSING_GAIT, speed: float = 0.7,
                   ramp: float = 0.5, reach: float = 0.18, margin: float = 0.03, horizon: int = 200,
                   dt: float = 0.01) -> ContactPlan:
     """A contact plan of the crossing: `gait`'s timing, and for every stance the most advanced patch
@@ -135,9 +142,9 @@ def crossing_plan(params: dict[str, float] | None = None, gait: Gait = GAITS["bo
     `reach` of its hip both at touchdown (x <= hip(a) + reach) and at lift-off (x >= hip(b) - reach);
     the plan picks the most advanced patch (goal, else the foot's side wall, else start) with a
     foothold at least `margin` inside its x range. The first stance is on `start`. The default
-    bound puts both feet of a pair on the two walls at once and lands the rear pair on `goal` in
-    the last 0.05 s (the trot lands one rear foot too early to reach it); ValueError when a foot's
-    last stance cannot reach `goal`.
+    (`CROSSING_GAIT`, a bound) puts both feet of a pair on the two walls at once and lands the rear
+    pair on `goal` for the last 0.27 s (a trot lands one rear foot too early to reach it);
+    ValueError when a foot's last stance cannot reach `goal`.
     """
     p = scene_params(params or {})
     t = np.arange(horizon + 1) * dt
@@ -205,9 +212,10 @@ def gap_scene(**params: float) -> Scene:
 def default_config() -> SolveConfig:
     """The shipped plan, K = 1000, and the paper's cost with three measured changes (README, gap
     section): Table II's terms as l2 norms (`cost.norm`), a running base-position term toward
-    p_0 + v_des t (`cost.position` = 20; Table II has none), and v_des = [0.55, 0, 0] instead of
-    the paper's 0.5, the speed whose 2 s lead to the plan's last footholds on `goal`."""
-    config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS), v_des=(0.55, 0.0, 0.0))
+    p_0 + v_des t (`cost.position` = 20; Table II has none), and v_des = [0.65, 0, 0] instead of
+    the paper's 0.5: all feet on `goal` need the base ~1.2 m forward at the end, and 0.65 m/s for
+    2 s puts its target 1.3 m ahead (0.6 and 0.7 were measured worse)."""
+    config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS), v_des=(0.65, 0.0, 0.0))
     return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0}})
 
 
