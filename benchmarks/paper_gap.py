@@ -1,9 +1,9 @@
 """Paper Section IV-C: contact-explicit vs contact-implicit on the gap task.
 
-For every seed, solves `gap` with its shipped contact plan (w_C = 7.5) and as the contact-implicit
-baseline (w_C = 0, floor contacts penalized with w_floor = 7.5), everything else equal, and prints
-one table row per run plus a summary per mode: goal reached, floor contacts, mean contact error
-(always measured against the shipped plan) and wall time. Each run's result directory (config,
+For every seed, solves `gap` with its shipped contact plan (or `--plan FILE`; w_C = 7.5) and as the
+contact-implicit baseline (w_C = 0, floor contacts penalized with w_floor = 7.5), everything else
+equal, and prints one table row per run plus a summary per mode: goal reached, floor contacts, mean
+contact error (always measured against that plan) and wall time. Each run's result directory (config,
 plan, trajectory, metrics, contact chart) goes under --out; the table also goes to
 --out/summary.md and the rows to --out/summary.json.
 
@@ -12,7 +12,7 @@ The paper's N and K (the defaults) take many hours on a few CPU cores; a quick c
     python benchmarks/paper_gap.py --samples 128 --iterations 50 --seeds 0 1 --threads 1
 
 The task's defaults are off the paper's cost in three measured ways (README, gap section): l2
-norms, v_des = 0.55 m/s and a running base-position term (w_position = 20); `--v-des 0.5
+norms, a faster v_des and a running base-position term (`--help` shows their values); `--v-des 0.5
 --position 0` gives the paper's v_des and Table II's terms. For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
@@ -37,7 +37,7 @@ MODES = ("explicit", "implicit")
 
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
             v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
-            every: int = 50) -> dict:
+            plan: Path | None = None, every: int = 50) -> dict:
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
@@ -45,7 +45,8 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
         config = config.updated({"cost": {"position": position}})
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
-                                             "warm_start": str(warm_start) if warm_start else None})
+                                             "warm_start": str(warm_start) if warm_start else None,
+                                             "plan_file": str(plan.resolve()) if plan else None})
     def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
         k = record["iteration"] + 1
         if k % every == 0 or k == iterations:
@@ -100,6 +101,8 @@ def main() -> None:
     parser.add_argument("--position", type=float, default=None,
                         help=f"w_position, running base-position weight [default: the task's, {gap.cost.position:g}; "
                              "Table II: 0]")
+    parser.add_argument("--plan", type=Path, default=None, metavar="FILE",
+                        help="contact plan file of both modes [default: the shipped plan]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
                         help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
     parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
@@ -116,11 +119,13 @@ def main() -> None:
                   flush=True)
         for mode in args.modes:
             rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                                args.position, warm_start))
+                                args.position, warm_start, args.plan))
             print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
     variant = (f", v_des {gap.v_des[0] if args.v_des is None else args.v_des:g} m/s, w_position "
                f"{gap.cost.position if args.position is None else args.position:g}")
+    if args.plan is not None:
+        variant += f", plan {args.plan}"
     if args.warm_bound is not None:
         variant += f", warm start: flat bound at {args.warm_bound:g} m/s, K = {args.warm_iterations}"
     text = f"gap, N = {args.samples}, K = {args.iterations}{variant}, {machine}\n\n{table(rows)}\n"
