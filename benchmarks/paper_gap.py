@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from zoco import outputs, solver, tasks
+from zoco.config import ConfigError
+from zoco.plan import PlanError
 from zoco.rollout.base import default_threads
 
 MODES = ("explicit", "implicit")
@@ -107,6 +109,11 @@ def main() -> None:
                         help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
     parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
     args = parser.parse_args()
+    if args.plan is not None:  # a bad plan file fails here, not after a flat warm-up solve or a first run
+        try:
+            solver.build_problem(gap.updated({"plan_file": str(args.plan.resolve())}))
+        except (ConfigError, PlanError) as err:
+            parser.error(str(err))
 
     rows = []
     for seed in args.seeds:

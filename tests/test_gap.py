@@ -2,6 +2,9 @@
 
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -299,3 +302,14 @@ def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
 def test_contact_implicit_is_refused_for_a_task_without_one(tmp_path):
     result = runner.invoke(app, ["solve", "trot", "--contact-implicit", "-n", "4", "-k", "1", "--out", str(tmp_path)])
     assert result.exit_code == 2 and "no contact-implicit" in result.output
+
+
+def test_paper_gap_benchmark_refuses_a_bad_plan_file_before_solving(tmp_path):
+    script = Path(__file__).parents[1] / "benchmarks" / "paper_gap.py"
+    bad = tmp_path / "plan.yaml"
+    bad.write_text("horizon: 200\nfeet: 3\n")
+    for plan, message in [(tmp_path / "missing.yaml", "cannot read plan file"), (bad, "'feet' must map each of")]:
+        run = subprocess.run([sys.executable, str(script), "--plan", str(plan), "--out", str(tmp_path / "out")],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 2 and message in run.stderr and "Traceback" not in run.stderr, run.stderr
+        assert not (tmp_path / "out").exists()
