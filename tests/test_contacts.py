@@ -118,3 +118,40 @@ def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
         np.testing.assert_array_equal(with_pairs.touching, without.touching)
         np.testing.assert_array_equal(with_pairs.robot_contacts, without.robot_contacts)
         assert with_pairs.touching.any() and not with_pairs.touching.all()
+
+
+
+def _mirror_joints(x):
+    """`(..., 12)` joint values of the left-right mirrored robot: legs swapped, hip abduction negated."""
+    swapped = {"FL": "FR", "FR": "FL", "RL": "RR", "RR": "RL"}
+    legs = [robot.FEET.index(swapped[leg]) for leg in robot.FEET]
+    return x.reshape(*x.shape[:-1], 4, 3)[..., legs, :].reshape(x.shape) * np.tile([-1.0, 1.0, 1.0], 4)
+
+
+def _mirror_qpos(qpos):
+    """`(..., 19)` states of the mirrored robot: y negated, the rotation reflected, joints mirrored."""
+    return np.concatenate([qpos[..., :3] * [1, -1, 1], qpos[..., 3:7] * [1, -1, 1, -1],
+                           _mirror_joints(qpos[..., 7:])], axis=-1)
+
+
+def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
+    """The model and the scenes are left-right symmetric: the mirror image of the controls moves the
+    robot in the mirror image of its motion, the gap's walls swapping roles. The settled stance is
+    symmetric to ~1e-6 and the motions agree to ~2e-5; a 1 mm shift of one thigh's centre of mass
+    makes them differ by 2.5e-4."""
+    from zoco import stance as stances
+
+    rng = np.random.default_rng(3)
+    for compiled, stance in (flat, (gap_compiled, stances.settle(gap_compiled))):
+        np.testing.assert_allclose(_mirror_joints(stance.ctrl), stance.ctrl, atol=1e-5)
+        ctrl = _hold(stance, 120) + 0.1 * np.repeat(rng.standard_normal((1, 12, 12)), 10, axis=1)
+        with create_backend("cpu", compiled, stance, 120, threads=1) as backend:
+            result = backend.rollout(np.concatenate([ctrl, _mirror_joints(ctrl)]))
+        qpos, mirrored = result.qpos
+        assert np.ptp(qpos[:, 1]) > 0.01  # it sways sideways, not only within its plane of symmetry
+        np.testing.assert_allclose(_mirror_qpos(mirrored), qpos, rtol=0, atol=1e-4)
+        names = list(compiled.patch_names)
+        swapped = [names.index({"wall_left": "wall_right", "wall_right": "wall_left"}.get(n, n)) for n in names]
+        touching, mirrored_touching = result.touching
+        np.testing.assert_array_equal(mirrored_touching[:, [1, 0, 3, 2]][..., swapped], touching)
+        assert not touching.all()  # a foot lifts
