@@ -120,7 +120,6 @@ def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
         assert with_pairs.touching.any() and not with_pairs.touching.all()
 
 
-
 def _mirror_joints(x):
     """`(..., 12)` joint values of the left-right mirrored robot: legs swapped, hip abduction negated."""
     swapped = {"FL": "FR", "FR": "FL", "RL": "RR", "RR": "RL"}
@@ -135,10 +134,11 @@ def _mirror_qpos(qpos):
 
 
 def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
-    """The model and the scenes are left-right symmetric: the mirror image of the controls moves the
-    robot in the mirror image of its motion, the gap's walls swapping roles. The settled stance is
-    symmetric to ~1e-6 and the motions agree to ~2e-5; a 1 mm shift of one thigh's centre of mass
-    makes them differ by 2.5e-4."""
+    """The model and the scenes are left-right symmetric: the mirror image of the controls (random
+    steps around the stance) moves the robot in the mirror image of its motion, with mirrored
+    contacts (on the gap, `wall_left` for `wall_right`). The settled stance is symmetric to ~1e-6
+    and the motions agree to ~2e-5; a 1 mm shift of one thigh's centre of mass makes them differ by
+    2.5e-4."""
     from zoco import stance as stances
 
     rng = np.random.default_rng(3)
