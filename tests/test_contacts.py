@@ -120,11 +120,13 @@ def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
         assert with_pairs.touching.any() and not with_pairs.touching.all()
 
 
+_MIRRORED_LEGS = [robot.FEET.index(leg[0] + {"L": "R", "R": "L"}[leg[1]]) for leg in robot.FEET]
+"""For each leg in `robot.FEET` order, the index of its left-right twin."""
+
+
 def _mirror_joints(x):
     """`(..., 12)` joint values of the left-right mirrored robot: legs swapped, hip abduction negated."""
-    swapped = {"FL": "FR", "FR": "FL", "RL": "RR", "RR": "RL"}
-    legs = [robot.FEET.index(swapped[leg]) for leg in robot.FEET]
-    return x.reshape(*x.shape[:-1], 4, 3)[..., legs, :].reshape(x.shape) * np.tile([-1.0, 1.0, 1.0], 4)
+    return x.reshape(*x.shape[:-1], 4, 3)[..., _MIRRORED_LEGS, :].reshape(x.shape) * np.tile([-1.0, 1.0, 1.0], 4)
 
 
 def _mirror_qpos(qpos):
@@ -153,5 +155,5 @@ def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
         names = list(compiled.patch_names)
         swapped = [names.index({"wall_left": "wall_right", "wall_right": "wall_left"}.get(n, n)) for n in names]
         touching, mirrored_touching = result.touching
-        np.testing.assert_array_equal(mirrored_touching[:, [1, 0, 3, 2]][..., swapped], touching)
+        np.testing.assert_array_equal(mirrored_touching[:, _MIRRORED_LEGS][..., swapped], touching)
         assert not touching.all()  # a foot lifts
