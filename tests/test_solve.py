@@ -1,4 +1,8 @@
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +87,22 @@ def test_interrupt_keeps_the_best_result_so_far(tmp_path):
 
     metrics = write_result(result, tmp_path)
     assert metrics["interrupted"] and (tmp_path / "trajectory.npz").exists()
+
+
+def test_sigterm_stops_zoco_solve_and_saves_the_best_result_so_far(tmp_path):
+    """`kill PID` (how schedulers stop jobs) ends a solve as Ctrl-C does, not with nothing saved."""
+    solve = subprocess.Popen([sys.executable, "-c", "from zoco.cli import app; app()", "solve", "trot", "-n", "8",
+                              "-k", "1000000", "--threads", "1", "--quiet", "-o", str(tmp_path / "run")],
+                             stderr=subprocess.PIPE, text=True)
+    header = solve.stderr.readline()  # printed once the problem is built, just before the first iteration
+    assert "N=8 K=1000000" in header, header
+    time.sleep(3)  # many iterations of 8 rollouts
+    solve.send_signal(signal.SIGTERM)
+    rest = solve.communicate(timeout=120)[1]
+    assert solve.returncode == 130, header + rest
+    assert "best result so far saved" in rest
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["interrupted"] and metrics["iterations"] > 1
 
 
 def test_bad_inputs_end_in_clear_errors(tmp_path):

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import math
-import signal
 from pathlib import Path
 from typing import Optional
 
 import typer
 from rich.console import Console
 
-from zoco.terminal import fail
+from zoco.terminal import fail, sigterm_as_ctrl_c
 
 console = Console(stderr=True, soft_wrap=True)  # paths in messages stay copyable
 dataset_app = typer.Typer(no_args_is_help=True, help="Inspect datasets written by `zoco batch`.")
@@ -61,18 +60,16 @@ def batch(
         except ImportError:
             fail("--ray needs Ray: pip install 'zoco[ray]'")
     display = None if quiet else _BatchDisplay(len(jobs))
-    # Schedulers stop jobs with SIGTERM: handle it as Ctrl-C, which keeps every finished job.
-    previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
     report, error = None, None
     try:
-        report = run_batch(batch_spec, out, workers=workers, threads=threads, ray=ray, ray_address=address,
-                           retries=retries, on_update=display.update if display else None)
+        with sigterm_as_ctrl_c():  # stopped either way, every finished job is kept
+            report = run_batch(batch_spec, out, workers=workers, threads=threads, ray=ray, ray_address=address,
+                               retries=retries, on_update=display.update if display else None)
     except KeyboardInterrupt:
         pass
     except (RuntimeError, ValueError, OSError) as err:
         error = str(err)
     finally:
-        signal.signal(signal.SIGTERM, previous)
         if display:
             display.close()
     if error is not None:

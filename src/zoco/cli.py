@@ -11,7 +11,7 @@ from rich.console import Console
 
 from zoco.config import ConfigError, read_config_file
 from zoco.plan import PlanError
-from zoco.terminal import fail
+from zoco.terminal import fail, sigterm_as_ctrl_c
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Contact-explicit zero-order trajectory optimization of the Go2 in MuJoCo.")
@@ -74,7 +74,8 @@ def solve(
                   f"backend={backend_choice} -> {out}")
     display = None if quiet else outputs.ProgressDisplay(config)
     try:
-        result = solver.run(problem, on_iteration=display.update if display else None)
+        with sigterm_as_ctrl_c():  # `kill PID` stops after the current iteration and saves, as Ctrl-C does
+            result = solver.run(problem, on_iteration=display.update if display else None)
     except KeyboardInterrupt:
         fail("interrupted before the first iteration finished; nothing to save")
     finally:
