@@ -2,10 +2,10 @@
 
 For every seed, solves `gap` with its shipped contact plan (or `--plan FILE`; w_C = 7.5) and as the
 contact-implicit baseline (w_C = 0, floor contacts penalized with w_floor = 7.5), everything else
-equal, and prints one table row per run plus a summary per mode: goal reached, floor contacts, mean
-contact error (always measured against that plan) and wall time. Each run's result directory (config,
-plan, trajectory, metrics, contact chart) goes under --out; the table also goes to
---out/summary.md and the rows to --out/summary.json.
+equal, and prints one table row per run plus a summary per mode: goal reached, each foot's share of
+the last 0.1 s on `goal`, floor contacts, mean contact error (always measured against that plan)
+and wall time. Each run's result directory (config, plan, trajectory, metrics, contact chart) goes
+under --out; the table also goes to --out/summary.md and the rows to --out/summary.json.
 
 The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check:
 
@@ -58,7 +58,8 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
     result = solver.run(solver.build_problem(config), on_iteration=report)
     metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
     return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
-        "goal_reached", "floor_contacts", "mean_contact_error", "wall_time_s", "forward_distance_m")}}
+        "goal_reached", "goal_contact_end", "floor_contacts", "mean_contact_error", "wall_time_s",
+        "forward_distance_m")}}
 
 
 def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
@@ -72,17 +73,19 @@ def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, thr
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| mode | seed | goal reached | floor contacts | mean contact error | forward distance (m) | wall time (s) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| mode | seed | goal reached | on goal, last 0.1 s (FL FR RL RR) | floor contacts | mean contact error | "
+             "forward distance (m) | wall time (s) |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['mode']} | {r['seed']} | {'yes' if r['goal_reached'] else 'no'} | {r['floor_contacts']} | "
+        lines.append(f"| {r['mode']} | {r['seed']} | {'yes' if r['goal_reached'] else 'no'} | "
+                     f"{' '.join(f'{f:.1f}' for f in r['goal_contact_end'])} | {r['floor_contacts']} | "
                      f"{r['mean_contact_error']:.3f} | {r['forward_distance_m']:.2f} | {r['wall_time_s']:.1f} |")
     for mode in MODES:
         rs = [r for r in rows if r["mode"] == mode]
         if not rs:
             continue
         err = np.array([r["mean_contact_error"] for r in rs])
-        lines.append(f"| **{mode}** | all {len(rs)} | {sum(r['goal_reached'] for r in rs)}/{len(rs)} | "
+        lines.append(f"| **{mode}** | all {len(rs)} | {sum(r['goal_reached'] for r in rs)}/{len(rs)} | | "
                      f"{np.mean([r['floor_contacts'] for r in rs]):.1f} (mean) | {err.mean():.3f} +- {err.std():.3f} | "
                      f"{np.mean([r['forward_distance_m'] for r in rs]):.2f} | "
                      f"{np.mean([r['wall_time_s'] for r in rs]):.1f} (mean) |")

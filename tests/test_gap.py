@@ -268,16 +268,20 @@ def test_metrics_goal_reached_and_floor_contacts():
     qpos = np.tile(problem.stance.state[1:1 + problem.model.nq], (T, 1))
     qpos[-1, 0] = P["gap_length"] + 0.3  # base over goal
     touching = np.zeros((T, 4, 5), bool)
-    touching[-1, :, gap.PATCHES.index("goal")] = True
+    touching[-10:, :, gap.PATCHES.index("goal")] = True  # all four on goal for the last 0.1 s
+    touching[-15:-10, 0, gap.PATCHES.index("goal")] = True  # FL before that too: outside the window
+    touching[-4, 2] = False  # RL misses one step of it
     robot_contacts = np.zeros((T, 1), int)
     robot_contacts[10:13, 0] = 2  # two bodies on the floor for three steps
     best = solver.Best(0.0, np.zeros((problem.config.knots, nu)), np.zeros((T, nu)), qpos,
                        np.zeros((T, problem.model.nv)), touching, robot_contacts)
     result = solver.SolveResult(problem, best, [], 1.0, 1.0, 1, False)
     m = gap.metrics(result)
-    assert m == {"goal_reached": True, "base_over_goal": True, "feet_on_goal_at_end": True, "floor_contacts": 6}
+    assert m == {"goal_reached": True, "base_over_goal": True, "feet_on_goal_at_end": True,
+                 "goal_contact_end": [1.0, 1.0, 0.9, 1.0], "floor_contacts": 6}
     touching[-1, 3] = False  # RR lifted at the end
-    assert not gap.metrics(result)["goal_reached"]
+    m = gap.metrics(result)
+    assert not m["goal_reached"] and m["goal_contact_end"] == [1.0, 1.0, 0.9, 0.9]
 
 
 @pytest.mark.parametrize("implicit", [False, True])

@@ -219,9 +219,15 @@ def default_config() -> SolveConfig:
     return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0}})
 
 
+END_WINDOW_S = 0.1
+"""The final stretch `goal_contact_end` reads: a resting foot's contact can miss single steps."""
+
+
 def metrics(result: "SolveResult") -> dict[str, Any]:
     """Task outcome: `goal_reached` (base over the goal platform at the end and every foot on
-    `goal`), `floor_contacts` (number of (step, robot body) contacts with `floor`)."""
+    `goal` at the last step), `goal_contact_end` (per foot, FL FR RL RR, the fraction of the last
+    `END_WINDOW_S` seconds' steps on `goal`), `floor_contacts` (number of (step, robot body)
+    contacts with `floor`)."""
     problem = result.problem
     scene = problem.compiled.scene
     goal = scene.patch("goal")
@@ -229,11 +235,14 @@ def metrics(result: "SolveResult") -> dict[str, Any]:
     base = traj["qpos"][-1, :3]
     over_goal = (abs(base[0] - goal.pos[0]) <= goal.size[0] and abs(base[1] - goal.pos[1]) <= goal.size[1]
                  and base[2] > goal.top_height())
-    feet_on_goal = bool((traj["realized_patch"][-1] == scene.patch_names.index("goal")).all())
+    on_goal = traj["realized_patch"] == scene.patch_names.index("goal")  # (T, n_feet)
+    window = max(1, round(END_WINDOW_S / problem.model.opt.timestep))
+    feet_on_goal = bool(on_goal[-1].all())
     floor = scene.robot_contact_patches.index("floor")
     return {
         "goal_reached": bool(over_goal and feet_on_goal),
         "base_over_goal": bool(over_goal),
         "feet_on_goal_at_end": feet_on_goal,
+        "goal_contact_end": [float(f) for f in on_goal[-window:].mean(axis=0)],
         "floor_contacts": int(traj["robot_contacts"][:, floor].sum()),
     }
