@@ -5,7 +5,9 @@ contact-implicit baseline (w_C = 0, floor contacts penalized with w_floor = 7.5)
 equal, and prints one table row per run plus a summary per mode: goal reached, each foot's share of
 the last 0.1 s on `goal`, floor contacts, mean contact error (always measured against that plan)
 and wall time. Each run's result directory (config, plan, trajectory, metrics, contact chart) goes
-under --out; the table also goes to --out/summary.md and the rows to --out/summary.json.
+under --out; the table also goes to --out/summary.md and the rows to --out/summary.json. Ctrl-C
+or SIGTERM stops the current run after its iteration, saves it, and ends with the table of the
+runs so far (the stopped one marked).
 
 The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check:
 
@@ -33,6 +35,7 @@ from zoco import outputs, solver, tasks
 from zoco.config import ConfigError
 from zoco.plan import PlanError
 from zoco.rollout.base import default_threads
+from zoco.terminal import sigterm_as_ctrl_c
 
 MODES = ("explicit", "implicit")
 
@@ -59,7 +62,7 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
     metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
     return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
         "goal_reached", "goal_contact_end", "floor_contacts", "mean_contact_error", "wall_time_s",
-        "forward_distance_m")}}
+        "forward_distance_m", "interrupted", "iterations")}}
 
 
 def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
@@ -77,7 +80,8 @@ def table(rows: list[dict]) -> str:
              "forward distance (m) | wall time (s) |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['mode']} | {r['seed']} | {'yes' if r['goal_reached'] else 'no'} | "
+        seed = f"{r['seed']} (stopped at k = {r['iterations']})" if r["interrupted"] else r["seed"]
+        lines.append(f"| {r['mode']} | {seed} | {'yes' if r['goal_reached'] else 'no'} | "
                      f"{' '.join(f'{f:.1f}' for f in r['goal_contact_end'])} | {r['floor_contacts']} | "
                      f"{r['mean_contact_error']:.3f} | {r['forward_distance_m']:.2f} | {r['wall_time_s']:.1f} |")
     for mode in MODES:
@@ -90,6 +94,37 @@ def table(rows: list[dict]) -> str:
                      f"{np.mean([r['forward_distance_m'] for r in rs]):.2f} | "
                      f"{np.mean([r['wall_time_s'] for r in rs]):.1f} (mean) |")
     return "\n".join(lines)
+
+
+def run_all(args: argparse.Namespace) -> list[dict]:
+    """Every (seed, mode) run of `args` in turn; the rows so far once one is interrupted."""
+    rows: list[dict] = []
+    try:
+        with sigterm_as_ctrl_c():
+            solve_each(args, rows)
+    except KeyboardInterrupt:  # before a run's first iteration finished: that run has nothing to save
+        print("interrupted before a run's first iteration finished: the table has the runs before it", flush=True)
+    return rows
+
+
+def solve_each(args: argparse.Namespace, rows: list[dict]) -> None:
+    """Appends a row per run to `rows`; returns early after an interrupted run (it is saved)."""
+    for seed in args.seeds:
+        warm_start = None
+        if args.warm_bound is not None:
+            warm_start, flat = solve_flat_bound(args.warm_bound, seed, args.samples, args.warm_iterations,
+                                                args.threads, args.out)
+            print(f"flat bound at {args.warm_bound:g} m/s, seed {seed}: mean contact error "
+                  f"{flat['mean_contact_error']:.3f}, distance {flat['distance_m']:.2f} m, {flat['wall_time_s']:.0f} s",
+                  flush=True)
+            if flat["interrupted"]:
+                return
+        for mode in args.modes:
+            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
+                                args.position, warm_start, args.plan))
+            print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
+            if rows[-1]["interrupted"]:
+                return
 
 
 def main() -> None:
@@ -118,19 +153,7 @@ def main() -> None:
         except (ConfigError, PlanError) as err:
             parser.error(str(err))
 
-    rows = []
-    for seed in args.seeds:
-        warm_start = None
-        if args.warm_bound is not None:
-            warm_start, flat = solve_flat_bound(args.warm_bound, seed, args.samples, args.warm_iterations,
-                                                args.threads, args.out)
-            print(f"flat bound at {args.warm_bound:g} m/s, seed {seed}: mean contact error "
-                  f"{flat['mean_contact_error']:.3f}, distance {flat['distance_m']:.2f} m, {flat['wall_time_s']:.0f} s",
-                  flush=True)
-        for mode in args.modes:
-            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                                args.position, warm_start, args.plan))
-            print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
+    rows = run_all(args)
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
     variant = (f", v_des {gap.v_des[0] if args.v_des is None else args.v_des:g} m/s, w_position "
                f"{gap.cost.position if args.position is None else args.position:g}")

@@ -2,6 +2,7 @@
 
 import json
 import math
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -317,3 +318,18 @@ def test_paper_gap_benchmark_refuses_a_bad_plan_file_before_solving(tmp_path):
                              capture_output=True, text=True, timeout=120)
         assert run.returncode == 2 and message in run.stderr and "Traceback" not in run.stderr, run.stderr
         assert not (tmp_path / "out").exists()
+
+
+def test_paper_gap_benchmark_stopped_by_sigterm_keeps_the_stopped_run_in_its_table(tmp_path):
+    script = Path(__file__).parents[1] / "benchmarks" / "paper_gap.py"
+    run = subprocess.Popen([sys.executable, str(script), "-n", "8", "-k", "1000000", "--seeds", "0", "1", "--threads",
+                            "1", "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = run.stdout.readline()  # the first progress line: 50 iterations done
+    assert "explicit seed 0: k 50/1000000" in first, first
+    run.send_signal(signal.SIGTERM)
+    err = run.communicate(timeout=120)[1]
+    assert run.returncode == 0, err
+    rows = json.loads((tmp_path / "summary.json").read_text())
+    assert [(r["mode"], r["seed"], r["interrupted"]) for r in rows] == [("explicit", 0, True)]
+    assert rows[0]["iterations"] > 1 and (tmp_path / "explicit-seed0" / "metrics.json").is_file()
+    assert f"| explicit | 0 (stopped at k = {rows[0]['iterations']}) |" in (tmp_path / "summary.md").read_text()
