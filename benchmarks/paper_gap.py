@@ -28,6 +28,7 @@ import json
 import os
 import platform
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -98,17 +99,20 @@ def table(rows: list[dict]) -> str:
 
 def run_all(args: argparse.Namespace) -> list[dict]:
     """Every (seed, mode) run of `args` in turn; the rows so far once one is interrupted."""
-    rows: list[dict] = []
+    rows = []
     try:
         with sigterm_as_ctrl_c():
-            solve_each(args, rows)
+            for row in runs(args):
+                rows.append(row)
+                if row["interrupted"]:  # it is saved; the runs after it are not started
+                    break
     except KeyboardInterrupt:  # before a run's first iteration finished: that run has nothing to save
         print("interrupted before a run's first iteration finished: the table has the runs before it", flush=True)
     return rows
 
 
-def solve_each(args: argparse.Namespace, rows: list[dict]) -> None:
-    """Appends a row per run to `rows`; returns early after an interrupted run (it is saved)."""
+def runs(args: argparse.Namespace) -> Iterator[dict]:
+    """The row of each (seed, mode) run of `args`, solved as it is asked for."""
     for seed in args.seeds:
         warm_start = None
         if args.warm_bound is not None:
@@ -120,11 +124,10 @@ def solve_each(args: argparse.Namespace, rows: list[dict]) -> None:
             if flat["interrupted"]:
                 return
         for mode in args.modes:
-            rows.append(run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                                args.position, warm_start, args.plan))
-            print(f"{mode} seed {seed}: {json.dumps(rows[-1])}", flush=True)
-            if rows[-1]["interrupted"]:
-                return
+            row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
+                          args.position, warm_start, args.plan)
+            print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
+            yield row
 
 
 def main() -> None:
