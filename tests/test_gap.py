@@ -298,6 +298,7 @@ def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
     config = yaml.safe_load((tmp_path / "config.yaml").read_text())
     assert config["cost"]["contact"] == (0.0 if implicit else 7.5)
     assert config["cost"]["forbidden"] == (7.5 if implicit else 0.0)
+    assert config["plan_file"] == "plan.yaml"  # the shipped plan's copy beside it, not the installed package's file
     assert (tmp_path / "contacts.png").stat().st_size > 0
     # The contact error is measured against the plan in both modes; only its weight differs.
     if implicit:

@@ -151,8 +151,8 @@ def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
     assert load_result(tmp_path / "warm").config.warm_start == str(tmp_path / "crouched.npz")
 
 
-def test_relative_paths_are_saved_absolute(tmp_path, monkeypatch):
-    """The saved config re-runs from any directory: --warm-start and --plan are resolved."""
+def test_saved_config_names_the_plan_beside_it_and_the_warm_start_by_absolute_path(tmp_path, monkeypatch):
+    """The saved config re-runs from any directory: --warm-start is resolved, the plan is the copy beside it."""
     monkeypatch.chdir(tmp_path)
     Path("config.yaml").write_text("cem: {samples: 2, iterations: 1}\n")
     GAITS["trot"].plan(200, 0.01).save("plan.yaml")
@@ -161,7 +161,42 @@ def test_relative_paths_are_saved_absolute(tmp_path, monkeypatch):
         assert result.exit_code == 0, result.output
     saved = yaml.safe_load(Path("second/config.yaml").read_text())
     assert saved["warm_start"] == str(tmp_path.resolve() / "first")
-    assert saved["plan_file"] == str(tmp_path.resolve() / "plan.yaml")
+    assert saved["plan_file"] == "plan.yaml"
+    assert Path("second/plan.yaml").read_text() == Path("plan.yaml").read_text()
+    assert yaml.safe_load(Path("first/config.yaml").read_text())["plan_file"] is None  # the gait preset's plan
+
+
+def test_a_moved_result_reruns_bit_for_bit_without_the_plan_file_it_came_from(tmp_path, monkeypatch):
+    plan = tmp_path / "my_plan.yaml"
+    GAITS["pronk"].plan(200, 0.01).save(plan)
+    args = ["-n", "8", "-k", "2", "--seed", "3", "--threads", "1", "--quiet"]
+    first = runner.invoke(app, ["solve", "trot", "--plan", str(plan), "-o", str(tmp_path / "run"), *args])
+    assert first.exit_code == 0, first.output
+    plan.unlink()
+    (tmp_path / "run").rename(tmp_path / "moved")
+    monkeypatch.chdir(tmp_path / "moved")  # a relative --config: its plan.yaml is found beside it, not in the cwd
+    again = runner.invoke(app, ["solve", "trot", "-c", "config.yaml", "-o", str(tmp_path / "again"), *args])
+    assert again.exit_code == 0, again.output
+    before, after = np.load(tmp_path / "moved" / "trajectory.npz"), np.load(tmp_path / "again" / "trajectory.npz")
+    for key in ("qpos", "ctrl", "planned_patch", "realized_patch"):
+        np.testing.assert_array_equal(before[key], after[key])
+    pronk, trot = (GAITS[g].plan(200, 0.01).patch for g in ("pronk", "trot"))
+    np.testing.assert_array_equal(after["planned_patch"], pronk)  # the plan it was given, not the task's gait
+    assert (pronk != trot).any()
+
+
+def test_relative_paths_in_a_config_file_are_relative_to_its_folder(tmp_path, monkeypatch):
+    (tmp_path / "configs").mkdir()
+    GAITS["pronk"].plan(200, 0.01).save(tmp_path / "configs" / "pronk_plan.yaml")
+    (tmp_path / "configs" / "c.yaml").write_text("plan_file: pronk_plan.yaml\ncem: {samples: 2, iterations: 1}\n")
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["solve", "trot", "-c", "configs/c.yaml", "-o", "out", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert Path("out/plan.yaml").read_text() == Path("configs/pronk_plan.yaml").read_text()
+    missing = tmp_path / "configs" / "d.yaml"
+    missing.write_text("plan_file: nowhere.yaml\n")
+    refused = runner.invoke(app, ["solve", "trot", "-c", str(missing), "-o", "out2", "--quiet"])
+    assert refused.exit_code == 2 and str(tmp_path / "configs" / "nowhere.yaml") in refused.output
 
 
 def test_warm_start_errors_name_the_option(trot_run, tmp_path):

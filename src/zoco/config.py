@@ -2,8 +2,9 @@
 
 A run is fully described by one `SolveConfig`. `zoco.tasks.default_config(task)` gives the
 task's defaults; a config file may set any subset of fields on top of them; command-line options
-override both. The resolved config is saved as ``config.yaml`` in every result directory, and
-``zoco solve TASK --config that/config.yaml`` reproduces the run.
+override both. The resolved config is saved as ``config.yaml`` in every result directory, naming
+the ``plan.yaml`` saved beside it, and ``zoco solve TASK --config that/config.yaml`` reproduces the
+run from any directory.
 """
 
 from __future__ import annotations
@@ -101,7 +102,8 @@ class SolveConfig(_Strict):
     backend: str = Field("auto", description="cpu, mjx, warp, or auto: a GPU backend if a GPU is present, else cpu")
     v_des: Vec3 = (0.5, 0.0, 0.0)
     gait: Optional[GaitConfig] = None
-    plan_file: Optional[str] = Field(None, description="contact plan file; overrides the gait")
+    plan_file: Optional[str] = Field(None, description="contact plan file (relative: to the config file's folder); "
+                                     "overrides the gait")
     warm_start: Optional[str] = Field(None, description="result directory (or its trajectory.npz) whose best "
                                       "knots are CEM's initial mean; None: the stance's servo targets")
     scene_params: dict[str, float] = Field(default_factory=dict)
@@ -142,11 +144,21 @@ def _validate(data: Any, source: str) -> SolveConfig:
         raise ConfigError(f"{source}: {problems}") from None
 
 
+PATH_FIELDS = ("plan_file", "warm_start")
+"""The config fields that name files; relative ones in a config file are relative to its folder."""
+
+
 def read_config_file(path: str | Path) -> dict[str, Any]:
-    """The mapping in a YAML config file (not yet validated)."""
+    """The mapping in a YAML config file (not yet validated), its relative `PATH_FIELDS` made
+    relative to the file's folder: a result's config.yaml, which names the plan.yaml beside it,
+    re-runs from any directory, and so does a config moved together with its plan."""
     data, _ = read_data_file(path, "config file", ConfigError)
     if data is None:
         return {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of config fields at the top level")
+    folder = Path(path).parent
+    for field in PATH_FIELDS:
+        if isinstance(data.get(field), str):
+            data[field] = str(folder / data[field])  # an absolute path stays as it is
     return data

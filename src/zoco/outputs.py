@@ -35,7 +35,10 @@ def write_result(result: "SolveResult", out: Path) -> dict:
     """Write every output of `result` into `out` (created if needed); returns the metrics."""
     out.mkdir(parents=True, exist_ok=True)
     problem = result.problem
-    result.config.save(out / "config.yaml")
+    # The plan saved beside it, not the file it came from (which may move, or be the installed
+    # package's): config.yaml re-runs from wherever the result directory goes.
+    saved = result.config if result.config.plan_file is None else result.config.updated({"plan_file": "plan.yaml"})
+    saved.save(out / "config.yaml")
     problem.plan.save(out / "plan.yaml")
     traj = result.trajectory()
     np.savez_compressed(out / "trajectory.npz", **traj)
