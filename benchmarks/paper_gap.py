@@ -7,7 +7,7 @@ the last 0.1 s on `goal`, floor contacts, mean contact error (always measured ag
 and wall time. Each run's result directory (config, plan, trajectory, metrics, contact chart) goes
 under --out; the table also goes to --out/summary.md and the rows to --out/summary.json. Ctrl-C
 or SIGTERM stops the current run after its iteration, saves it, and ends with the table of the
-runs so far (the stopped one marked).
+runs so far (the stopped one marked, and left out of its mode's summary row).
 
 The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check:
 
@@ -86,11 +86,12 @@ def table(rows: list[dict]) -> str:
                      f"{' '.join(f'{f:.1f}' for f in r['goal_contact_end'])} | {r['floor_contacts']} | "
                      f"{r['mean_contact_error']:.3f} | {r['forward_distance_m']:.2f} | {r['wall_time_s']:.1f} |")
     for mode in MODES:
-        rs = [r for r in rows if r["mode"] == mode]
+        # A stopped run has fewer iterations than the rest: its row stands, the summary leaves it out.
+        rs = [r for r in rows if r["mode"] == mode and not r["interrupted"]]
         if not rs:
             continue
         err = np.array([r["mean_contact_error"] for r in rs])
-        lines.append(f"| **{mode}** | all {len(rs)} | {sum(r['goal_reached'] for r in rs)}/{len(rs)} | | "
+        lines.append(f"| **{mode}** | all {len(rs)} finished | {sum(r['goal_reached'] for r in rs)}/{len(rs)} | | "
                      f"{np.mean([r['floor_contacts'] for r in rs]):.1f} (mean) | {err.mean():.3f} +- {err.std():.3f} | "
                      f"{np.mean([r['forward_distance_m'] for r in rs]):.2f} | "
                      f"{np.mean([r['wall_time_s'] for r in rs]):.1f} (mean) |")

@@ -1,5 +1,6 @@
 """The gap task: scene geometry, wall contacts, the shipped plan, metrics and short end-to-end solves."""
 
+import importlib.util
 import json
 import math
 import signal
@@ -334,3 +335,19 @@ def test_paper_gap_benchmark_stopped_by_sigterm_keeps_the_stopped_run_in_its_tab
     assert [(r["mode"], r["seed"], r["interrupted"]) for r in rows] == [("explicit", 0, True)]
     assert rows[0]["iterations"] > 1 and (tmp_path / "explicit-seed0" / "metrics.json").is_file()
     assert f"| explicit | 0 (stopped at k = {rows[0]['iterations']}) |" in (tmp_path / "summary.md").read_text()
+
+
+def test_paper_gap_summary_leaves_a_stopped_run_out_of_its_mode_summary():
+    spec = importlib.util.spec_from_file_location("paper_gap", Path(__file__).parents[1] / "benchmarks" / "paper_gap.py")
+    paper_gap = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(paper_gap)
+    row = {"mode": "explicit", "goal_contact_end": [1.0] * 4, "floor_contacts": 0, "forward_distance_m": 1.25,
+           "wall_time_s": 100.0}
+    rows = [{**row, "seed": 0, "goal_reached": True, "mean_contact_error": 0.1, "interrupted": False,
+             "iterations": 1000},
+            {**row, "seed": 1, "goal_reached": False, "mean_contact_error": 0.5, "interrupted": True,
+             "iterations": 40}]
+    lines = paper_gap.table(rows).splitlines()
+    assert lines[3].startswith("| explicit | 1 (stopped at k = 40) | no |")
+    assert lines[4].startswith("| **explicit** | all 1 finished | 1/1 | | 0.0 (mean) | 0.100 +- 0.000 |")
+    assert len(lines) == 5  # no implicit runs, no implicit summary
