@@ -25,6 +25,16 @@ def test_min_std_floors_the_variance_and_all_infinite_costs_change_nothing():
     assert same is dist
 
 
+def test_frozen_knots_keep_their_mean_exactly_and_no_spread():
+    config = CEMConfig(samples=3, elite_fraction=1.0, beta_mean=0.99, beta_cov=0.3, min_std=0.1, frozen_knots=1)
+    dist = cem.Gaussian(np.array([[0.1, -0.7], [0.0, 0.0]]), np.array([[0.0, 0.0], [1.0, 1.0]]))
+    samples = np.array([[[0.1, -0.7], [0.3, 0.6]], [[0.1, -0.7], [0.6, 0.9]], [[0.1, -0.7], [0.9, 0.3]]])
+    new = cem.update(dist, samples, np.array([1.0, 2.0, 3.0]), config)
+    assert new.mean[0].tolist() == [0.1, -0.7] and new.var[0].tolist() == [0.0, 0.0]
+    np.testing.assert_allclose(new.mean[1], [0.99 * 0.6, 0.99 * 0.6])
+    np.testing.assert_allclose(new.var[1], [0.3 * 0.06 + 0.7, 0.3 * 0.06 + 0.7])
+
+
 def test_samples_are_clipped_and_include_the_mean():
     rng = np.random.default_rng(0)
     dist = cem.Gaussian(np.full((3, 2), 0.9), np.full((3, 2), 1.0))

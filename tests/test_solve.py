@@ -199,6 +199,25 @@ def test_relative_paths_in_a_config_file_are_relative_to_its_folder(tmp_path, mo
     assert refused.exit_code == 2 and str(tmp_path / "configs" / "nowhere.yaml") in refused.output
 
 
+def test_frozen_knots_refine_only_the_end_of_a_warm_started_result(trot_run, tmp_path):
+    config = tmp_path / "tail.yaml"
+    config.write_text("cem: {frozen_knots: 17, init_std: 0.05}\n")
+    result = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16", "-k", "3",
+                                 "--threads", "1", "--quiet", "-o", str(tmp_path / "tail")])
+    assert result.exit_code == 0, result.output
+    start = np.load(trot_run / "trajectory.npz")
+    tail = np.load(tmp_path / "tail" / "trajectory.npz")
+    np.testing.assert_array_equal(tail["knots_normalized"][:17], start["knots_normalized"][:17])
+    assert (tail["knots_normalized"][17:] != start["knots_normalized"][17:]).any()
+    # The spline is global: the controls change everywhere, but less with every knot further back.
+    knot_change, ctrl_change = tail["knots"] - start["knots"], tail["ctrl"] - start["ctrl"]
+    np.testing.assert_allclose(ctrl_change[-1], knot_change[-1], atol=1e-12)  # the last knot is the last step's
+    assert np.abs(ctrl_change[:100]).max() < 1e-2 * np.abs(knot_change).max()
+    config.write_text("cem: {frozen_knots: 20}\n")
+    refused = runner.invoke(app, ["solve", "trot", "-c", str(config), "--quiet"])
+    assert refused.exit_code == 2 and "cem.frozen_knots (20) must be below knots (20)" in refused.output
+
+
 def test_warm_start_errors_name_the_option(trot_run, tmp_path):
     config = tmp_path / "config.yaml"
     config.write_text("knots: 10\n")

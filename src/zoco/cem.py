@@ -13,6 +13,8 @@ Samples live in a normalized box [-1, 1]^d (see `zoco.spline.KnotControls`). One
        sigma^2 <- beta_Sigma * v_E + (1 - beta_Sigma) * sigma^2
        sigma   <- max(sigma, sigma_min)
 
+   except that the first ``frozen_knots`` rows (knots) keep their mean and a zero spread.
+
    i.e. beta is the weight of the *new* elite statistics (Table I: beta_mu = 0.99 follows the
    elites almost fully, beta_Sigma = 0.3 shrinks the spread slowly), and sigma_min keeps the
    search from collapsing before the iteration budget is spent.
@@ -59,8 +61,8 @@ def update(dist: Gaussian, samples: np.ndarray, costs: np.ndarray, config: CEMCo
     """One momentum CEM update (module docstring).
 
     Args:
-        dist: current distribution, arrays of shape `(d...)`.
-        samples: `(N, d...)`.
+        dist: current distribution, arrays of shape `(s, ...)` (knots first).
+        samples: `(N, s, ...)`.
         costs: `(N,)`, may hold inf.
     """
     finite = np.flatnonzero(np.isfinite(costs))
@@ -72,4 +74,6 @@ def update(dist: Gaussian, samples: np.ndarray, costs: np.ndarray, config: CEMCo
     mean = config.beta_mean * elites.mean(axis=0) + (1.0 - config.beta_mean) * dist.mean
     var = config.beta_cov * elites.var(axis=0) + (1.0 - config.beta_cov) * dist.var
     np.maximum(var, config.min_std**2, out=var)
+    frozen = slice(0, config.frozen_knots)
+    mean[frozen], var[frozen] = dist.mean[frozen], 0.0  # exactly: the elites' mean of equal values can round
     return Gaussian(mean, var)

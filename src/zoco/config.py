@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, Literal, Optional
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from zoco.files import read_data_file
 
@@ -61,6 +61,10 @@ class CEMConfig(_Strict):
     init_std: float = Field(0.15, gt=0, description="initial std of the normalized knots")
     min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
     include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
+    frozen_knots: int = Field(0, ge=0, description="the first this many knots of every actuator keep CEM's "
+                              "initial mean (std 0): with warm_start, only the end of a result is searched (the "
+                              "spline is global: the controls between frozen knots change too, less the further "
+                              "back)")
 
 
 class ModelConfig(_Strict):
@@ -117,6 +121,13 @@ class SolveConfig(_Strict):
         if value not in ("cpu", "mjx", "warp", "auto"):
             raise ValueError(f"unknown backend {value!r}; choose cpu, mjx, warp or auto")
         return value
+
+    @model_validator(mode="after")
+    def _some_knots_free(self) -> "SolveConfig":
+        if self.cem.frozen_knots >= self.knots:
+            raise ValueError(f"cem.frozen_knots ({self.cem.frozen_knots}) must be below knots ({self.knots}): "
+                             "nothing would be left to search")
+        return self
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False))
