@@ -13,11 +13,10 @@ Samples live in a normalized box [-1, 1]^d (see `zoco.spline.KnotControls`). One
        sigma^2 <- beta_Sigma * v_E + (1 - beta_Sigma) * sigma^2
        sigma   <- max(sigma, sigma_min)
 
-   except that the first ``frozen_knots`` rows (knots) keep their mean and a zero spread.
-
    i.e. beta is the weight of the *new* elite statistics (Table I: beta_mu = 0.99 follows the
    elites almost fully, beta_Sigma = 0.3 shrinks the spread slowly), and sigma_min keeps the
-   search from collapsing before the iteration budget is spent.
+   search from collapsing before the iteration budget is spent. The first ``frozen_knots`` rows
+   (knots) keep their mean and a zero spread.
 
 If fewer than one sample has a finite cost, the distribution is left unchanged.
 """
