@@ -26,8 +26,10 @@ def test_min_std_floors_the_variance_and_all_infinite_costs_change_nothing():
 
 
 def test_frozen_knots_keep_their_mean_exactly_and_no_spread():
-    config = CEMConfig(samples=3, elite_fraction=1.0, beta_mean=0.99, beta_cov=0.3, min_std=0.1, frozen_knots=1)
-    dist = cem.Gaussian(np.array([[0.1, -0.7], [0.0, 0.0]]), np.array([[0.0, 0.0], [1.0, 1.0]]))
+    config = CEMConfig(samples=3, elite_fraction=1.0, beta_mean=0.99, beta_cov=0.3, init_std=1.0, min_std=0.1,
+                       frozen_knots=1)
+    dist = cem.initial(np.array([[0.1, -0.7], [0.0, 0.0]]), config)
+    assert dist.var.tolist() == [[0.0, 0.0], [1.0, 1.0]]
     samples = np.array([[[0.1, -0.7], [0.3, 0.6]], [[0.1, -0.7], [0.6, 0.9]], [[0.1, -0.7], [0.9, 0.3]]])
     new = cem.update(dist, samples, np.array([1.0, 2.0, 3.0]), config)
     assert new.mean[0].tolist() == [0.1, -0.7] and new.var[0].tolist() == [0.0, 0.0]

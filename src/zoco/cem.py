@@ -39,6 +39,14 @@ class Gaussian:
     var: np.ndarray
 
 
+def initial(mean: np.ndarray, config: CEMConfig) -> Gaussian:
+    """The distribution CEM starts from: `mean (s, ...)`, spread `init_std`, the first
+    `frozen_knots` rows with none."""
+    var = np.full_like(mean, config.init_std**2)
+    var[:config.frozen_knots] = 0.0
+    return Gaussian(mean, var)
+
+
 def elite_count(samples: int, elite_fraction: float) -> int:
     return max(1, math.ceil(elite_fraction * samples))
 

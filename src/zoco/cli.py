@@ -61,8 +61,8 @@ def solve(
             config = tasks.contact_implicit(config)
         config = solver.apply_overrides(config, {
             "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "backend": backend,
+            "plan_file": str(plan) if plan else None,  # saved as the copy beside the result, plan.yaml
             # absolute, so the config saved with the result re-runs from any directory
-            "plan_file": str(plan.resolve()) if plan else None,
             "warm_start": str(warm_start.resolve()) if warm_start else None})
         problem = solver.build_problem(config)
         backend_choice = resolve_backend(config.backend)[1]  # says what auto picked; missing extras fail here

@@ -185,9 +185,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
         mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
     else:
         mean = problem.initial_mean.copy()
-    var = np.full_like(mean, c.init_std**2)
-    var[:c.frozen_knots] = 0.0
-    dist = cem.Gaussian(mean, var)
+    dist = cem.initial(mean, c)
     knots = np.empty((c.samples, config.knots, nu))
     ctrl = backend.control_buffer(c.samples)
     best = Best()
