@@ -2,15 +2,19 @@ import numpy as np
 import pytest
 
 from zoco.config import CostConfig
-from zoco.cost import TERMS, CostBreakdown, Reference, contact_mismatch, evaluate, orientation_error, realized_patch
+from zoco.cost import (TERMS, CostBreakdown, Reference, contact_mismatch, desired_motion, evaluate, orientation_error,
+                       realized_patch)
 from zoco.plan import ContactPlan
 
 NU = 12
 
 
-def _reference():
-    return Reference(height=0.3, joints=np.full(NU, 0.5), ctrl=np.full(NU, 0.4), start=np.array([1.0, 2.0, 0.3]),
-                     v_des=np.array([0.5, 0.0, 0.0]), duration=2.0)
+def _reference(T=2, rest_from=None):
+    """v_des (0.5, 0, 0) from p_0 (1, 2, 0.3) over 2 s of T steps."""
+    start = np.array([1.0, 2.0, 0.3])
+    velocity, path = desired_motion(start, np.array([0.5, 0.0, 0.0]), T, 2.0, rest_from)
+    return Reference(height=0.3, joints=np.full(NU, 0.5), ctrl=np.full(NU, 0.4), start=start, velocity=velocity,
+                     path=path)
 
 
 def _state(T=2):
@@ -98,6 +102,34 @@ def test_running_position_term_tracks_the_straight_path_to_the_goal():
         assert got["position"] == pytest.approx(2.0 * 3.0 * expected, rel=1e-12), norm
 
 
+def test_desired_motion_rests_from_the_given_step_and_keeps_the_goal():
+    start, v_des = np.array([1.0, 2.0, 0.3]), np.array([0.5, 0.0, 0.0])
+    velocity, path = desired_motion(start, v_des, 4, 2.0)  # dt 0.5
+    np.testing.assert_array_equal(velocity, np.tile(v_des, (4, 1)))
+    np.testing.assert_array_equal(path[:, 0], [1.25, 1.5, 1.75, 2.0])
+    velocity, path = desired_motion(start, v_des, 4, 2.0, rest_from=2)  # 0.5 * 4 / 2 in rows 0, 1
+    np.testing.assert_array_equal(velocity[:, 0], [1.0, 1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(path, [[1.5, 2.0, 0.3], [2.0, 2.0, 0.3], [2.0, 2.0, 0.3], [2.0, 2.0, 0.3]])
+    assert not velocity[:, 1:].any()
+    for bad in (0, 5):
+        with pytest.raises(ValueError, match="rest_from must be a step in 1..4"):
+            desired_motion(start, v_des, 4, 2.0, rest_from=bad)
+
+
+def test_velocity_position_and_terminal_terms_under_a_reference_that_rests():
+    """Rest from row 1 of 2 (dt 1 s): desired velocity (1, 0, 0) then 0, path x 2 then 2, the goal
+    (2, 2, 0.3) as without rest; the state moves at (1, 2, 0) held at (1.5, 2, 0.4)."""
+    qpos, qvel, ctrl = _state()
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    touching = np.ones((1, 2, 4, 1), bool)
+    weights = CostConfig(position=3.0, running_scale=2.0)
+    got = evaluate(qpos, qvel, ctrl, touching, np.zeros((1, 2)), np.array([False]), plan,
+                   _reference(rest_from=1), weights).as_dict(0)
+    assert got["lin_vel"] == pytest.approx(2.0 * ((5 * 0**2 + 2.0**2) + (5 * 1.0**2 + 2.0**2)), rel=1e-12)
+    assert got["position"] == pytest.approx(2.0 * 3.0 * 2 * (0.5**2 + 0.1**2), rel=1e-12)
+    assert got["terminal_position"] == pytest.approx(200 * (0.5**2 + 0.1**2), rel=1e-12)
+
+
 def test_diverged_samples_cost_infinity():
     qpos, qvel, ctrl = _state()
     qpos = np.concatenate([qpos, qpos])
@@ -120,7 +152,7 @@ def test_blocks_of_samples_cost_exactly_what_the_whole_batch_costs():
     plan = ContactPlan(rng.integers(-1, 1, (T, 4)), ("floor",))
 
     def cost(b):
-        return evaluate(qpos[b], qvel[b], ctrl[b], touching[b], forbidden[b], diverged[b], plan, _reference(),
+        return evaluate(qpos[b], qvel[b], ctrl[b], touching[b], forbidden[b], diverged[b], plan, _reference(T),
                         CostConfig())
 
     whole = cost(slice(0, n))

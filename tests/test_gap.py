@@ -254,6 +254,21 @@ def test_default_and_contact_implicit_configs():
         tasks.contact_implicit(tasks.get_task("trot").default_config())
 
 
+def test_rest_on_arrival_stops_the_reference_when_the_rear_pair_lands_on_goal():
+    config = tasks.get_task("gap").default_config()
+    plain = solver.build_problem(config).reference
+    rest = solver.build_problem(config.updated({"cost": {"rest_on_arrival": True}})).reference
+    assert ContactPlan.load(gap.plan_path()).arrival() == 173  # the rear pair on goal from 1.73 s; the
+    # front pair's later step on goal does not count: it is already on the patch it ends on
+    np.testing.assert_array_equal(rest.velocity[173:], 0.0)
+    np.testing.assert_allclose(rest.velocity[:173], np.tile([0.65 * 200 / 173, 0.0, 0.0], (173, 1)), rtol=1e-15)
+    np.testing.assert_array_equal(rest.path[173:], np.broadcast_to(rest.goal, (27, 3)))
+    np.testing.assert_allclose(rest.goal, plain.goal, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.diff(rest.path[:173, 0]), 0.65 * 200 / 173 * 0.01, rtol=1e-9)
+    with pytest.raises(ConfigError, match="cost.rest_on_arrival: every foot .* from step 0"):
+        solver.build_problem(tasks.get_task("trot").default_config().updated({"cost": {"rest_on_arrival": True}}))
+
+
 def test_scene_params_are_checked():
     assert gap.gap_scene(gap_length=0.5).patch("goal").pos[0] == pytest.approx(0.5 + P["platform_length"] / 2)
     with pytest.raises(ConfigError, match="unknown scene_params"):

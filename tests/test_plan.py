@@ -33,6 +33,19 @@ def test_segments_are_the_maximal_runs_of_equal_values():
     assert segments(np.array([True])) == [(1, 0, 1)]
 
 
+def test_arrival_is_the_last_feet_landing_on_the_patch_it_ends_on():
+    s = NO_CONTACT
+    patch = np.array([
+        # FL: a, swing, b, swing, b (lands on its last patch b at step 2)
+        # FR: b throughout; RL: never touches; RR: b, a, swing, b (lands on b again at 3)
+        [0, 1, s, 1], [s, 1, s, 0], [1, 1, s, s], [s, 1, s, 1], [1, 1, s, 1],
+    ])
+    assert ContactPlan(patch, ("a", "b")).arrival() == 3
+    patch[:, 3] = 1  # RR on b throughout: FL's landing is the last
+    assert ContactPlan(patch, ("a", "b")).arrival() == 2
+    assert GAITS["trot"].plan(200, 0.01).arrival() == 0  # one patch: every foot is on it from the start
+
+
 def test_plan_file_round_trip(tmp_path):
     plan = GAITS["bound"].plan(200, 0.01)
     for name in ("plan.yaml", "plan.json"):

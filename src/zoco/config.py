@@ -37,6 +37,9 @@ class CostConfig(_Strict):
     lin_vel: Vec3 = (5.0, 1.0, 1.0)
     ang_vel: float = 1.0
     position: float = Field(0.0, description="running base position toward p_0 + v_des t dt (not in Table II)")
+    rest_on_arrival: bool = Field(False, description="the base's desired velocity is 0 from the plan's arrival "
+                                  "(the step the last foot lands on the patch it ends on) and v_des T / arrival "
+                                  "before it, the same goal (not in Table II; see zoco.cost)")
     terminal_position: float = 200.0
     terminal_orientation: float = 20.0
     terminal_joints: float = 10.0

@@ -2,23 +2,28 @@
 
 Every term is a weighted *squared* l2 distance to its reference (``norm: squared``, written out
 below), or with ``norm: l2`` the l2 distance itself (|x| for |x|^2; the velocity term becomes
-|diag(w_lin_vel) (v_t - v_des)|), as the paper's "weighted sum of l2 norms" can also be read. With
+|diag(w_lin_vel) (v_t - vd_t)|), as the paper's "weighted sum of l2 norms" can also be read. With
 states x_1..x_T (the states the controls produce; x_0 is the same for every sample) and controls
 u_0..u_{T-1}:
 
 running, summed over t = 1..T and multiplied by ``running_scale``:
     w_height (z_t - h_nom)^2 + w_orientation angle(q_t, q_upright)^2 + w_joints |qj_t - qj_nom|^2
-    + sum_k w_lin_vel[k] (v_t[k] - v_des[k])^2 + w_ang_vel |omega_t|^2
-    + w_position |p_t - (p_0 + v_des t dt)|^2   (not in Table II: weight 0 unless configured)
+    + sum_k w_lin_vel[k] (v_t[k] - vd_t[k])^2 + w_ang_vel |omega_t|^2
+    + w_position |p_t - pd_t|^2   (not in Table II: weight 0 unless configured)
 regularization, summed likewise:
     w_joint_vel |qdot_j,t|^2 + w_ctrl |u_t - u_nom|^2
 terminal, on x_T:
-    w_terminal_position |p_T - (p_0 + v_des T dt)|^2 + w_terminal_orientation angle(q_T, q_upright)^2
+    w_terminal_position |p_T - pd_T|^2 + w_terminal_orientation angle(q_T, q_upright)^2
     + w_terminal_joints |qj_T - qj_nom|^2
 contacts:
     w_contact * iota_C, iota_C = number of (t, foot) pairs whose realized contact disagrees with
     the plan (planned patch p: the foot does not touch p; planned swing: the foot touches any patch);
     w_forbidden * number of (t, robot body) pairs touching a forbidden patch (contact-implicit mode).
+
+The desired base velocity is vd_t = v_des and the desired position pd_t = p_0 + v_des t dt, as in
+Table II; with ``rest_on_arrival`` (not in Table II) the base is asked to come to rest on the
+plan's arrival step a (`zoco.plan.ContactPlan.arrival`): vd_t = v_des T / a before it and 0 from
+it, so the goal pd_T = p_0 + v_des T dt stays the same (`desired_motion`).
 
 Choices the paper leaves open: the orientation error is the geodesic angle 2 acos |<q, q_ref>|
 (yaw included, so upright means the initial heading); the control reference u_nom is the servo
@@ -40,32 +45,48 @@ from zoco.plan import ContactPlan
 
 @dataclass(frozen=True)
 class Reference:
-    """What the cost tracks.
+    """What the cost tracks (`desired_motion` gives the base's velocity and path).
 
     Attributes:
         height: nominal base height h_nom (world z, m).
         joints: nominal joint positions, `(nu,)`.
         ctrl: control-regularization reference u_nom, `(nu,)`.
         start: initial base position p_0, `(3,)`.
-        v_des: desired base linear velocity, `(3,)`.
-        duration: T dt (s).
+        velocity: desired base linear velocity v_t for t = 1..T, `(T, 3)`.
+        path: desired base position p_t for t = 1..T, `(T, 3)`; p_T is the goal.
     """
 
     height: float
     joints: np.ndarray
     ctrl: np.ndarray
     start: np.ndarray
-    v_des: np.ndarray
-    duration: float
+    velocity: np.ndarray
+    path: np.ndarray
 
     @property
     def goal(self) -> np.ndarray:
-        """p_0 + v_des T dt, `(3,)`."""
-        return self.start + self.v_des * self.duration
+        """p_T, `(3,)`."""
+        return self.path[-1]
 
-    def path(self, steps: int) -> np.ndarray:
-        """p_0 + v_des t dt for t = 1..T (T = `steps`, dt = duration / T), `(T, 3)`."""
-        return self.start + np.outer(np.arange(1, steps + 1) / steps, self.v_des * self.duration)
+
+def desired_motion(start: np.ndarray, v_des: np.ndarray, steps: int, duration: float,
+                   rest_from: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The base's desired velocity and position for t = 1..T (T = `steps`, dt = duration / T),
+    each `(T, 3)`, from `start (3,)` and `v_des (3,)`.
+
+    Without `rest_from`: v_t = v_des and p_t = p_0 + v_des t dt. With it (a step index a, 0 < a
+    <= T, as in a plan's `(T, n_ee)` rows): v_des T / a in rows 0..a-1 and 0 from row a on, p_t
+    its sum times dt, so that p_T = p_0 + v_des T dt is the same goal either way.
+    """
+    if rest_from is None:
+        velocity = np.broadcast_to(v_des, (steps, 3))
+        return velocity, start + np.outer(np.arange(1, steps + 1) / steps, v_des * duration)
+    if not 0 < rest_from <= steps:
+        raise ValueError(f"rest_from must be a step in 1..{steps}, got {rest_from}")
+    velocity = np.tile(v_des, (steps, 1))
+    velocity[:rest_from] *= steps / rest_from
+    velocity[rest_from:] = 0.0
+    return velocity, start + np.cumsum(velocity, axis=0) * (duration / steps)
 
 
 TERMS = ("height", "orientation", "joints", "lin_vel", "ang_vel", "joint_vel", "ctrl",
@@ -163,7 +184,7 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
         norms = np.sqrt(_sum_sq(x, f"{lhs}->{per}"))
         return norms.sum(-1) if per == "nt" else norms
 
-    dv = lin_vel - reference.v_des
+    dv = lin_vel - reference.velocity
     terms[:, 0] = run * w.height * size(pos[..., 2] - reference.height, "nt->n")
     terms[:, 1] = run * w.orientation * size(tilt, "nt->n")
     terms[:, 2] = run * w.joints * size(joints - reference.joints, "ntj->n")
@@ -181,7 +202,7 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     contact_errors = mismatch.sum((-1, -2))
     terms[:, 10] = w.contact * contact_errors
     terms[:, 11] = w.forbidden * forbidden_contacts.sum(-1)
-    terms[:, 12] = run * w.position * size(pos - reference.path(pos.shape[1]), "ntk->n") if w.position else 0.0
+    terms[:, 12] = run * w.position * size(pos - reference.path, "ntk->n") if w.position else 0.0
     total = terms.sum(-1)
     bad = diverged | ~np.isfinite(total)
     total[bad] = np.inf

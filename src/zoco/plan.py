@@ -86,6 +86,21 @@ class ContactPlan:
         """`(T, n_ee)` bool: c[t, i] of Eq. (2)."""
         return self.patch >= 0
 
+    def arrival(self) -> int:
+        """The step from which every foot has reached the patch it ends on: per foot, the first
+        step on its last contact's patch after its last contact with any other patch; the latest
+        over the feet (feet that never touch are left out). 0 for a plan on one patch."""
+        steps = []
+        for patches in self.patch.T:
+            touched = np.flatnonzero(patches >= 0)
+            if touched.size == 0:
+                continue
+            final = patches[touched[-1]]
+            elsewhere = np.flatnonzero((patches >= 0) & (patches != final))
+            after = elsewhere[-1] + 1 if elsewhere.size else 0
+            steps.append(after + int(np.argmax(patches[after:] == final)))
+        return max(steps, default=0)
+
     def validate_against(self, patch_names: Sequence[str], horizon: int | None = None) -> None:
         """Check that every patch the plan uses exists in the scene and that T matches."""
         unknown = sorted({self.patch_names[p] for p in np.unique(self.patch) if p >= 0} - set(patch_names))

@@ -61,9 +61,16 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
                          f"{scene.name!r} only has for {list(scene.robot_contact_patches)}")
     plan = tasks.contact_plan(config, scene)
     stance = stances.settle(compiled)
-    reference = cost.Reference(
-        height=stance.height, joints=stance.joints, ctrl=stance.ctrl, start=stance.base_pos,
-        v_des=np.asarray(config.v_des, dtype=float), duration=config.horizon * m.timestep)
+    rest_from = None
+    if config.cost.rest_on_arrival:
+        rest_from = plan.arrival()
+        if rest_from == 0:
+            raise ConfigError("cost.rest_on_arrival: every foot of the plan is on the patch it ends on from "
+                              "step 0 (a plan on one patch), so there is no arrival to rest after")
+    velocity, path = cost.desired_motion(stance.base_pos, np.asarray(config.v_des, dtype=float), config.horizon,
+                                         config.horizon * m.timestep, rest_from)
+    reference = cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl,
+                               start=stance.base_pos, velocity=velocity, path=path)
     controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
     initial_mean = None
     if config.warm_start is not None:
