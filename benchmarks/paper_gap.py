@@ -15,7 +15,8 @@ The paper's N and K (the defaults) take many hours on a few CPU cores; a quick c
 
 The task's defaults are off the paper's cost in three measured ways (README, gap section): l2
 norms, a faster v_des and a running base-position term (`--help` shows their values); `--v-des 0.5
---position 0` gives the paper's v_des and Table II's terms. For probes,
+--position 0` gives the paper's v_des and Table II's terms; `--rest-on-arrival` asks the base to
+come to rest once the plan's last foot has landed (`cost.rest_on_arrival`). For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
 section).
@@ -43,12 +44,14 @@ MODES = ("explicit", "implicit")
 
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
             v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
-            plan: Path | None = None, every: int = 50) -> dict:
+            plan: Path | None = None, rest_on_arrival: bool = False, every: int = 50) -> dict:
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
     if position is not None:
         config = config.updated({"cost": {"position": position}})
+    if rest_on_arrival:
+        config = config.updated({"cost": {"rest_on_arrival": True}})
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None,
@@ -126,7 +129,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
                 return
         for mode in args.modes:
             row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                          args.position, warm_start, args.plan)
+                          args.position, warm_start, args.plan, args.rest_on_arrival)
             print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
             yield row
 
@@ -145,6 +148,10 @@ def main() -> None:
     parser.add_argument("--position", type=float, default=None,
                         help=f"w_position, running base-position weight [default: the task's, {gap.cost.position:g}; "
                              "Table II: 0]")
+    parser.add_argument("--rest-on-arrival", action="store_true",
+                        help="cost.rest_on_arrival: the desired velocity is 0 once the plan's last foot has landed on "
+                             "the patch it ends on (1.73 s on the shipped plan) [default: off: Table II's constant "
+                             "v_des]")
     parser.add_argument("--plan", type=Path, default=None, metavar="FILE",
                         help="contact plan file of both modes [default: the shipped plan]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
@@ -161,6 +168,8 @@ def main() -> None:
     machine = f"{os.cpu_count()}-core {platform.machine()} CPU, {args.threads or default_threads()} rollout thread(s)"
     variant = (f", v_des {gap.v_des[0] if args.v_des is None else args.v_des:g} m/s, w_position "
                f"{gap.cost.position if args.position is None else args.position:g}")
+    if args.rest_on_arrival:
+        variant += ", rest on arrival"
     if args.plan is not None:
         variant += f", plan {args.plan}"
     if args.warm_bound is not None:

@@ -352,10 +352,22 @@ def test_paper_gap_benchmark_stopped_by_sigterm_keeps_the_stopped_run_in_its_tab
     assert f"| explicit | 0 (stopped at k = {rows[0]['iterations']}) |" in (tmp_path / "summary.md").read_text()
 
 
-def test_paper_gap_summary_leaves_a_stopped_run_out_of_its_mode_summary():
+def _paper_gap():
     spec = importlib.util.spec_from_file_location("paper_gap", Path(__file__).parents[1] / "benchmarks" / "paper_gap.py")
     paper_gap = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(paper_gap)
+    return paper_gap
+
+
+def test_paper_gap_rest_on_arrival_reaches_the_saved_config_of_either_mode(tmp_path):
+    for mode, contact in (("explicit", 7.5), ("implicit", 0.0)):
+        row = _paper_gap().run_one(mode, 0, 4, 1, 1, tmp_path, rest_on_arrival=True)
+        saved = yaml.safe_load((tmp_path / f"{mode}-seed0" / "config.yaml").read_text())["cost"]
+        assert row["iterations"] == 1 and saved["rest_on_arrival"] is True and saved["contact"] == contact
+
+
+def test_paper_gap_summary_leaves_a_stopped_run_out_of_its_mode_summary():
+    paper_gap = _paper_gap()
     row = {"mode": "explicit", "goal_contact_end": [1.0] * 4, "floor_contacts": 0, "forward_distance_m": 1.25,
            "wall_time_s": 100.0}
     rows = [{**row, "seed": 0, "goal_reached": True, "mean_contact_error": 0.1, "interrupted": False,
