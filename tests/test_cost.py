@@ -13,8 +13,7 @@ def _reference(T=2, rest_from=None):
     """v_des (0.5, 0, 0) from p_0 (1, 2, 0.3) over 2 s of T steps."""
     start = np.array([1.0, 2.0, 0.3])
     velocity, path = desired_motion(start, np.array([0.5, 0.0, 0.0]), T, 2.0, rest_from)
-    return Reference(height=0.3, joints=np.full(NU, 0.5), ctrl=np.full(NU, 0.4), start=start, velocity=velocity,
-                     path=path)
+    return Reference(height=0.3, joints=np.full(NU, 0.5), ctrl=np.full(NU, 0.4), velocity=velocity, path=path)
 
 
 def _state(T=2):

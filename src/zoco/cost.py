@@ -51,7 +51,6 @@ class Reference:
         height: nominal base height h_nom (world z, m).
         joints: nominal joint positions, `(nu,)`.
         ctrl: control-regularization reference u_nom, `(nu,)`.
-        start: initial base position p_0, `(3,)`.
         velocity: desired base linear velocity v_t for t = 1..T, `(T, 3)`.
         path: desired base position p_t for t = 1..T, `(T, 3)`; p_T is the goal.
     """
@@ -59,7 +58,6 @@ class Reference:
     height: float
     joints: np.ndarray
     ctrl: np.ndarray
-    start: np.ndarray
     velocity: np.ndarray
     path: np.ndarray
 

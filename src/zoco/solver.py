@@ -69,8 +69,8 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
                               "step 0 (a plan on one patch), so there is no arrival to rest after")
     velocity, path = cost.desired_motion(stance.base_pos, np.asarray(config.v_des, dtype=float), config.horizon,
                                          config.horizon * m.timestep, rest_from)
-    reference = cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl,
-                               start=stance.base_pos, velocity=velocity, path=path)
+    reference = cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl, velocity=velocity,
+                               path=path)
     controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
     initial_mean = None
     if config.warm_start is not None:
