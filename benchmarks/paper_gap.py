@@ -16,7 +16,8 @@ The paper's N and K (the defaults) take many hours on a few CPU cores; a quick c
 The task's defaults are off the paper's cost in three measured ways (README, gap section): l2
 norms, a faster v_des and a running base-position term (`--help` shows their values); `--v-des 0.5
 --position 0` gives the paper's v_des and Table II's terms; `--rest-on-arrival` asks the base to
-come to rest once the plan's last foot has landed (`cost.rest_on_arrival`). For probes,
+come to rest once the plan's last foot has landed (`cost.rest_on_arrival`); `--refine F` adds a
+second phase that searches only the last F knots of each run (`refine.free_knots`). For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
 section).
@@ -44,7 +45,9 @@ MODES = ("explicit", "implicit")
 
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
             v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
-            plan: Path | None = None, rest_on_arrival: bool = False, every: int = 50) -> dict:
+            plan: Path | None = None, rest_on_arrival: bool = False, refine: dict | None = None,
+            every: int = 50) -> dict:
+    """One gap solve; `refine`: the config's `refine` fields (e.g. {"free_knots": 6}), None: none."""
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
@@ -52,14 +55,18 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
         config = config.updated({"cost": {"position": position}})
     if rest_on_arrival:
         config = config.updated({"cost": {"rest_on_arrival": True}})
+    if refine:
+        config = config.updated({"refine": refine})
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None,
                                              "plan_file": str(plan.resolve()) if plan else None})
+    total = iterations + (config.refine.iterations if config.refine.free_knots else 0)
+
     def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
         k = record["iteration"] + 1
-        if k % every == 0 or k == iterations:
-            print(f"  {mode} seed {seed}: k {k}/{iterations}, best cost {record['best_cost']:.1f}, mean contact "
+        if k % every == 0 or k in (iterations, total):
+            print(f"  {mode} seed {seed}: k {k}/{total}, best cost {record['best_cost']:.1f}, mean contact "
                   f"error {record['mean_contact_error']:.3f}, {record['elapsed_s']:.0f} s", flush=True)
 
     result = solver.run(solver.build_problem(config), on_iteration=report)
@@ -129,7 +136,8 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
                 return
         for mode in args.modes:
             row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
-                          args.position, warm_start, args.plan, args.rest_on_arrival)
+                          args.position, warm_start, args.plan, args.rest_on_arrival,
+                          {"free_knots": args.refine} if args.refine else None)
             print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
             yield row
 
@@ -152,6 +160,10 @@ def main() -> None:
                         help="cost.rest_on_arrival: the desired velocity is 0 once the plan's last foot has landed on "
                              "the patch it ends on (1.73 s on the shipped plan) [default: off: Table II's constant "
                              "v_des]")
+    parser.add_argument("--refine", type=int, default=0, metavar="F",
+                        help="refine.free_knots: after the K iterations, a second phase over the last F knots "
+                             f"(N {gap.refine.samples}, K {gap.refine.iterations}, init std {gap.refine.init_std:g}) "
+                             "[default: 0, none, as the paper]")
     parser.add_argument("--plan", type=Path, default=None, metavar="FILE",
                         help="contact plan file of both modes [default: the shipped plan]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
@@ -170,6 +182,9 @@ def main() -> None:
                f"{gap.cost.position if args.position is None else args.position:g}")
     if args.rest_on_arrival:
         variant += ", rest on arrival"
+    if args.refine:
+        variant += (f", then the last {args.refine} knots refined (N = {gap.refine.samples}, "
+                    f"K = {gap.refine.iterations})")
     if args.plan is not None:
         variant += f", plan {args.plan}"
     if args.warm_bound is not None:

@@ -366,6 +366,13 @@ def test_paper_gap_rest_on_arrival_reaches_the_saved_config_of_either_mode(tmp_p
         assert row["iterations"] == 1 and saved["rest_on_arrival"] is True and saved["contact"] == contact
 
 
+def test_paper_gap_refine_adds_the_second_phase_to_a_run(tmp_path):
+    refine = {"free_knots": 6, "samples": 4, "iterations": 2}
+    row = _paper_gap().run_one("explicit", 0, 4, 1, 1, tmp_path, refine=refine)
+    saved = yaml.safe_load((tmp_path / "explicit-seed0" / "config.yaml").read_text())["refine"]
+    assert row["iterations"] == 3 and saved["free_knots"] == 6 and saved["samples"] == 4
+
+
 def test_paper_gap_summary_leaves_a_stopped_run_out_of_its_mode_summary():
     paper_gap = _paper_gap()
     row = {"mode": "explicit", "goal_contact_end": [1.0] * 4, "floor_contacts": 0, "forward_distance_m": 1.25,

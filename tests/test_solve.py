@@ -1,3 +1,4 @@
+import csv
 import json
 import signal
 import subprocess
@@ -44,7 +45,7 @@ def test_zoco_solve_trot_writes_every_output(trot_run):
     errors = (traj["realized_patch"] != traj["planned_patch"]).sum()
     assert errors == metrics["contact_errors"]
     history = (trot_run / "history.csv").read_text().splitlines()
-    assert len(history) == 4 and history[0].startswith("iteration,best_cost")
+    assert len(history) == 4 and history[0].startswith("iteration,phase,best_cost")
     config = yaml.safe_load((trot_run / "config.yaml").read_text())
     assert config["seed"] == 7 and config["cem"]["samples"] == 64 and config["gait"]["period"] == 0.5
 
@@ -87,6 +88,25 @@ def test_interrupt_keeps_the_best_result_so_far(tmp_path):
 
     metrics = write_result(result, tmp_path)
     assert metrics["interrupted"] and (tmp_path / "trajectory.npz").exists()
+
+
+def test_an_interrupt_in_the_search_skips_the_refinement_and_one_in_the_refinement_keeps_both():
+    config = zoco.get_task("pronk").default_config().updated({"cem": {"samples": 16, "iterations": 2},
+                                                              "refine": {"free_knots": 2, "samples": 8}})
+    problem = solver.build_problem(config)
+
+    def stop_at(iteration):
+        def callback(record):
+            if record["iteration"] == iteration:
+                raise KeyboardInterrupt
+        return callback
+
+    in_search = solver.run(problem, on_iteration=stop_at(0))
+    assert in_search.interrupted and in_search.iterations_done == 1 and len(in_search.phases) == 1
+    in_refinement = solver.run(problem, on_iteration=stop_at(3))
+    assert in_refinement.interrupted and in_refinement.iterations_done == 4
+    assert [p["iterations"] for p in in_refinement.phases] == [2, 2]
+    assert in_refinement.rollouts == 2 * 16 + 2 * 8
 
 
 def test_sigterm_stops_zoco_solve_and_saves_the_best_result_so_far(tmp_path):
@@ -216,6 +236,36 @@ def test_frozen_knots_refine_only_the_end_of_a_warm_started_result(trot_run, tmp
     config.write_text("cem: {frozen_knots: 20}\n")
     refused = runner.invoke(app, ["solve", "trot", "-c", str(config), "--quiet"])
     assert refused.exit_code == 2 and "cem.frozen_knots (20) must be below knots (20)" in refused.output
+
+
+def test_refine_is_the_search_then_a_warm_started_solve_of_its_last_knots(trot_run, tmp_path):
+    """One solve with `refine` equals trot_run (N 64, K 3, seed 7) and then a solve warm-started
+    from it over its last 3 knots at the same seed, bit for bit."""
+    config = tmp_path / "refine.yaml"
+    config.write_text("refine: {free_knots: 3, samples: 16, iterations: 3, init_std: 0.05}\n")
+    both = runner.invoke(app, ["solve", "trot", "-c", str(config), "-n", "64", "-k", "3", "--seed", "7",
+                               "--threads", "1", "--quiet", "-o", str(tmp_path / "both")])
+    assert both.exit_code == 0, both.output
+    assert "N=64 K=3, then the last 3 knots: N=16 K=3 seed=7" in both.output
+    config.write_text("cem: {frozen_knots: 17, init_std: 0.05}\n")
+    tail = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16", "-k",
+                               "3", "--seed", "7", "--threads", "1", "--quiet", "-o", str(tmp_path / "tail")])
+    assert tail.exit_code == 0, tail.output
+    refined, recipe = np.load(tmp_path / "both" / "trajectory.npz"), np.load(tmp_path / "tail" / "trajectory.npz")
+    for key in ("knots_normalized", "qpos", "ctrl", "realized_patch"):
+        np.testing.assert_array_equal(refined[key], recipe[key])
+    metrics, searched = (json.loads((d / "metrics.json").read_text()) for d in (tmp_path / "both", trot_run))
+    assert metrics["final_cost"] == json.loads((tmp_path / "tail" / "metrics.json").read_text())["final_cost"]
+    assert metrics["iterations"] == 6 and metrics["samples"] == 64
+    assert [(p["samples"], p["iterations"]) for p in metrics["phases"]] == [(64, 3), (16, 3)]
+    assert metrics["phases"][0]["best_cost"] == searched["final_cost"] >= metrics["final_cost"]
+    history = list(csv.DictReader((tmp_path / "both" / "history.csv").open()))
+    assert [(int(r["iteration"]), int(r["phase"])) for r in history] == [(0, 0), (1, 0), (2, 0), (3, 1), (4, 1), (5, 1)]
+    saved = yaml.safe_load((tmp_path / "both" / "config.yaml").read_text())
+    assert saved["refine"] == {"free_knots": 3, "samples": 16, "iterations": 3, "init_std": 0.05}
+    config.write_text("refine: {free_knots: 21}\n")
+    refused = runner.invoke(app, ["solve", "trot", "-c", str(config), "--quiet"])
+    assert refused.exit_code == 2 and "refine.free_knots (21) must be at most knots (20)" in refused.output
 
 
 def test_warm_start_errors_name_the_option(trot_run, tmp_path):

@@ -70,6 +70,22 @@ class CEMConfig(_Strict):
                               "back)")
 
 
+class RefineConfig(_Strict):
+    """A second CEM stage after the first, over the end of its best trajectory only (not in the paper).
+
+    It starts from the first stage's best knots and searches the last `free_knots` knots of every
+    actuator with its own samples, iterations and spread: the same as a run warm-started from the
+    first stage's result with ``cem: {frozen_knots: knots - free_knots}`` and these settings, at the
+    same seed (see `zoco.solver.refinement`).
+    """
+
+    free_knots: int = Field(0, ge=0, description="knots at the end of every actuator the second stage searches; "
+                            "0: no second stage")
+    samples: int = Field(256, ge=2)
+    iterations: int = Field(50, ge=1)
+    init_std: float = Field(0.05, gt=0, description="initial std of the free normalized knots")
+
+
 class ModelConfig(_Strict):
     """Robot model and simulator choices (measured; see README)."""
 
@@ -115,6 +131,7 @@ class SolveConfig(_Strict):
                                       "knots are CEM's initial mean; None: the stance's servo targets")
     scene_params: dict[str, float] = Field(default_factory=dict)
     cem: CEMConfig = Field(default_factory=CEMConfig)
+    refine: RefineConfig = Field(default_factory=RefineConfig)
     cost: CostConfig = Field(default_factory=CostConfig)
     model: ModelConfig = Field(default_factory=ModelConfig)
 
@@ -130,6 +147,8 @@ class SolveConfig(_Strict):
         if self.cem.frozen_knots >= self.knots:
             raise ValueError(f"cem.frozen_knots ({self.cem.frozen_knots}) must be below knots ({self.knots}): "
                              "nothing would be left to search")
+        if self.refine.free_knots > self.knots:
+            raise ValueError(f"refine.free_knots ({self.refine.free_knots}) must be at most knots ({self.knots})")
         return self
 
     def save(self, path: str | Path) -> None:

@@ -18,7 +18,6 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
     traj = result.trajectory()
     n_ee = p.plan.patch.shape[1]
     start, end = traj["qpos"][0, :3], traj["qpos"][-1, :3]
-    steps = result.iterations_done * p.config.cem.samples
     realized = traj["realized_patch"]
     names = p.compiled.patch_names
     summary = {
@@ -38,8 +37,10 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "backend": result.backend,
         "wall_time_s": result.wall_time_s,
         "stage_time_s": result.stage_time_s,
-        "rollouts_per_second": steps / result.wall_time_s,
-        "steps_per_second": steps * p.config.horizon / result.wall_time_s,
+        "rollouts_per_second": result.rollouts / result.wall_time_s,
+        "steps_per_second": result.rollouts * p.config.horizon / result.wall_time_s,
+        "phases": result.phases,
+        "phase_time_s": result.phase_time_s,
         "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},
         "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
     }

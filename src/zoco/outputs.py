@@ -109,12 +109,17 @@ class ProgressDisplay:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
             TimeRemainingColumn
 
+        refine = config.refine
+        label = f"[bold]{config.task}[/] N={config.cem.samples}"
+        if refine.free_knots:
+            label += f", then N={refine.samples} on the last {refine.free_knots} knots"
         self._progress = Progress(
-            TextColumn(f"[bold]{config.task}[/] N={config.cem.samples}"), BarColumn(), MofNCompleteColumn(),
+            TextColumn(label), BarColumn(), MofNCompleteColumn(),
             TextColumn("cost {task.fields[cost]:>10}  contact err {task.fields[err]:>6}"),
             TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
         )
-        self._task = self._progress.add_task("solve", total=config.cem.iterations, cost="-", err="-")
+        total = config.cem.iterations + (refine.iterations if refine.free_knots else 0)
+        self._task = self._progress.add_task("solve", total=total, cost="-", err="-")
         self._progress.start()
 
     def update(self, record: dict[str, float]) -> None:

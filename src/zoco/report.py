@@ -92,12 +92,16 @@ def _metrics_table(metrics: dict) -> str:
 
 
 def _config_table(config: dict, metrics: dict) -> str:
-    cem, model = config.get("cem", {}), config.get("model", {})
+    cem, model, weights = config.get("cem", {}), config.get("model", {}), config.get("cost", {})
+    refine = config.get("refine", {})
     rows = [("task", config.get("task")), ("horizon T (steps)", config.get("horizon")),
             ("timestep (s)", model.get("timestep")), ("knots s", config.get("knots")), ("seed", config.get("seed")),
             ("v_des (m/s)", config.get("v_des")), ("elite fraction", cem.get("elite_fraction")),
-            ("init std", cem.get("init_std")), ("backend", config.get("backend")),
-            ("stance height (m)", metrics.get("stance", {}).get("height_m"))]
+            ("init std", cem.get("init_std")), ("cost norm", weights.get("norm")),
+            ("base position weight", weights.get("position")), ("rest on arrival", weights.get("rest_on_arrival")),
+            ("refinement", f"last {refine['free_knots']} knots, N={refine['samples']} K={refine['iterations']} "
+                           f"init std {refine['init_std']:g}" if refine.get("free_knots") else "none"),
+            ("backend", config.get("backend")), ("stance height (m)", metrics.get("stance", {}).get("height_m"))]
     return _table("Settings", [(k, "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v))
                                for k, v in rows])
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -123,6 +123,13 @@ class SolveResult:
     interrupted: bool
     backend: str = ""
     """The backend that ran the rollouts, e.g. 'cpu (2 threads)' (the config may say 'auto')."""
+    rollouts: int = 0
+    """Rollouts simulated in all phases."""
+    phases: list[dict[str, Any]] = field(default_factory=list)
+    """Per CEM phase (the search, then the refinement if any): samples, iterations done, best cost
+    and contact errors at its end."""
+    phase_time_s: list[float] = field(default_factory=list)
+    """Wall time of each phase."""
 
     @property
     def config(self) -> SolveConfig:
@@ -178,13 +185,72 @@ class _SampleBlocks:
 
 def run(problem: Problem, backend: RolloutBackend | None = None,
         on_iteration: ProgressCallback | None = None) -> SolveResult:
-    """Optimize `problem`. Ctrl-C stops after the current iteration's rollouts and returns the
-    best result so far (with `interrupted` set)."""
+    """Optimize `problem`: CEM over all knots, then, with `refine.free_knots`, a second CEM phase
+    over the end of the best trajectory (`refinement`). History rows number the iterations of both
+    phases in one sequence, with their `phase` (0: the search, 1: the refinement). Ctrl-C stops
+    after the current iteration's rollouts and returns the best result so far (with `interrupted`
+    set; an interrupted first phase skips the second)."""
     config = problem.config
-    c = config.cem
     own_backend = backend is None
     if own_backend:
         backend = create_backend(config.backend, problem.compiled, problem.stance, config.horizon, config.threads)
+    start = time.perf_counter()
+    try:
+        phases = [_cem_phase(problem, backend, 0, Best(), 0, start, on_iteration)]
+        if config.refine.free_knots and not phases[0].interrupted:
+            first = phases[0]
+            phases.append(_cem_phase(refinement(problem, first.best.knots), backend, 1, first.best,
+                                     first.iterations_done, start, on_iteration))
+    finally:
+        if own_backend:
+            backend.close()
+    best = phases[-1].best
+    if best.knots is None:
+        raise KeyboardInterrupt("interrupted before the first iteration finished")
+    stage_time = {name: sum(phase.stage_time[name] for phase in phases) for name in STAGES}
+    return SolveResult(problem, best, [row for phase in phases for row in phase.history],
+                       time.perf_counter() - start, stage_time, sum(s.iterations_done for s in phases),
+                       phases[-1].interrupted, backend.describe(),
+                       sum(s.iterations_done * s.samples for s in phases), [s.summary() for s in phases],
+                       [s.wall_time_s for s in phases])
+
+
+def refinement(problem: Problem, knots: np.ndarray) -> Problem:
+    """`problem`'s second phase, started from `knots (s, nu)` (normalized): the same problem with
+    `refine`'s samples, iterations and initial std, and every knot but the last `refine.free_knots`
+    frozen. At the same seed it runs exactly as a solve warm-started from a result holding `knots`
+    under that config (``refine.free_knots: 0``) would."""
+    config = problem.config
+    r = config.refine
+    staged = config.updated({"cem": {"samples": r.samples, "iterations": r.iterations, "init_std": r.init_std,
+                                     "frozen_knots": config.knots - r.free_knots},
+                             "refine": {"free_knots": 0}})
+    return replace(problem, config=staged, initial_mean=knots.copy())
+
+
+@dataclass
+class _Phase:
+    """What one CEM phase did."""
+
+    samples: int
+    best: Best
+    history: list[dict[str, float]]
+    stage_time: dict[str, float]
+    iterations_done: int
+    interrupted: bool
+    wall_time_s: float
+
+    def summary(self) -> dict[str, Any]:
+        return {"samples": self.samples, "iterations": self.iterations_done, "best_cost": self.best.cost,
+                "contact_errors": self.best.contact_errors}
+
+
+def _cem_phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, first_iteration: int,
+               start: float, on_iteration: ProgressCallback | None) -> _Phase:
+    """CEM under `problem.config.cem` from `problem`'s initial mean; `best` is the best sample seen
+    before it, history rows are numbered from `first_iteration` with elapsed time from `start`."""
+    config = problem.config
+    c = config.cem
     rng = np.random.default_rng(config.seed)
     blocks = _SampleBlocks(c.samples, config.threads or default_threads())
     nu = problem.model.nu
@@ -195,12 +261,11 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     dist = cem.initial(mean, c)
     knots = np.empty((c.samples, config.knots, nu))
     ctrl = backend.control_buffer(c.samples)
-    best = Best()
     history: list[dict[str, float]] = []
     pairs = config.horizon * problem.plan.patch.shape[1]
     stage_time = dict.fromkeys(STAGES, 0.0)
     clock = time.perf_counter
-    start = clock()
+    phase_start = clock()
     interrupted = False
     done = 0
     try:
@@ -219,7 +284,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
             if scores.total[i] < best.cost:
                 best = Best(float(scores.total[i]), knots[i].copy(), ctrl[i].copy(), result.qpos[i].copy(),
                             result.qvel[i].copy(), result.touching[i].copy(), result.robot_contacts[i].copy(),
-                            scores.as_dict(i), int(scores.contact_errors[i]), k)
+                            scores.as_dict(i), int(scores.contact_errors[i]), first_iteration + k)
             dist = cem.update(dist, knots, scores.total, c)
             t5 = clock()
             stepping = backend.stepping_time - stepping_before
@@ -227,7 +292,8 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
                 stage_time[name] += dt
             done = k + 1
             record = {
-                "iteration": k,
+                "iteration": first_iteration + k,
+                "phase": phase,
                 "best_cost": best.cost,
                 "iteration_best_cost": float(scores.total[i]),
                 "mean_contact_error": best.contact_errors / pairs,
@@ -243,11 +309,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
         interrupted = True
     finally:
         blocks.close()
-        if own_backend:
-            backend.close()
-    if best.knots is None:
-        raise KeyboardInterrupt("interrupted before the first iteration finished")
-    return SolveResult(problem, best, history, clock() - start, stage_time, done, interrupted, backend.describe())
+    return _Phase(c.samples, best, history, stage_time, done, interrupted, clock() - phase_start)
 
 
 def score(problem: Problem, rollout: RolloutResult, ctrl: np.ndarray,
