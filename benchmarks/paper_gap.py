@@ -51,12 +51,8 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
-    if position is not None:
-        config = config.updated({"cost": {"position": position}})
-    if rest_on_arrival:
-        config = config.updated({"cost": {"rest_on_arrival": True}})
-    if refine:
-        config = config.updated({"refine": refine})
+    weights = {"rest_on_arrival": rest_on_arrival, **({} if position is None else {"position": position})}
+    config = config.updated({"cost": weights, "refine": refine or {}})
     config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None,
