@@ -57,7 +57,7 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None,
                                              "plan_file": str(plan.resolve()) if plan else None})
-    total = iterations + (config.refine.iterations if config.refine.free_knots else 0)
+    total = config.total_iterations
 
     def report(record: dict) -> None:  # a progress line every `every` iterations: runs take hours
         k = record["iteration"] + 1

@@ -93,6 +93,8 @@ def test_interrupt_keeps_the_best_result_so_far(tmp_path):
 def test_an_interrupt_in_the_search_skips_the_refinement_and_one_in_the_refinement_keeps_both():
     config = zoco.get_task("pronk").default_config().updated({"cem": {"samples": 16, "iterations": 2},
                                                               "refine": {"free_knots": 2, "samples": 8}})
+    assert config.total_iterations == 2 + 50
+    assert config.updated({"refine": {"free_knots": 0}}).total_iterations == 2
     problem = solver.build_problem(config)
 
     def stop_at(iteration):

@@ -71,16 +71,16 @@ class CEMConfig(_Strict):
 
 
 class RefineConfig(_Strict):
-    """A second CEM stage after the first, over the end of its best trajectory only (not in the paper).
+    """A second CEM phase after the search, over the end of its best trajectory only (not in the paper).
 
-    It starts from the first stage's best knots and searches the last `free_knots` knots of every
+    It starts from the search's best knots and searches the last `free_knots` knots of every
     actuator with its own samples, iterations and spread: the same as a run warm-started from the
-    first stage's result with ``cem: {frozen_knots: knots - free_knots}`` and these settings, at the
+    search's result with ``cem: {frozen_knots: knots - free_knots}`` and these settings, at the
     same seed (see `zoco.solver.refinement`).
     """
 
-    free_knots: int = Field(0, ge=0, description="knots at the end of every actuator the second stage searches; "
-                            "0: no second stage")
+    free_knots: int = Field(0, ge=0, description="knots at the end of every actuator the second phase searches; "
+                            "0: no second phase")
     samples: int = Field(256, ge=2)
     iterations: int = Field(50, ge=1)
     init_std: float = Field(0.05, gt=0, description="initial std of the free normalized knots")
@@ -150,6 +150,11 @@ class SolveConfig(_Strict):
         if self.refine.free_knots > self.knots:
             raise ValueError(f"refine.free_knots ({self.refine.free_knots}) must be at most knots ({self.knots})")
         return self
+
+    @property
+    def total_iterations(self) -> int:
+        """The search's K plus the refinement's, if there is one."""
+        return self.cem.iterations + (self.refine.iterations if self.refine.free_knots else 0)
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False))

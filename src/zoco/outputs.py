@@ -118,8 +118,7 @@ class ProgressDisplay:
             TextColumn("cost {task.fields[cost]:>10}  contact err {task.fields[err]:>6}"),
             TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
         )
-        total = config.cem.iterations + (refine.iterations if refine.free_knots else 0)
-        self._task = self._progress.add_task("solve", total=total, cost="-", err="-")
+        self._task = self._progress.add_task("solve", total=config.total_iterations, cost="-", err="-")
         self._progress.start()
 
     def update(self, record: dict[str, float]) -> None:
