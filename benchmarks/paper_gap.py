@@ -133,7 +133,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
         for mode in args.modes:
             row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
                           args.position, warm_start, args.plan, args.rest_on_arrival,
-                          {"free_knots": args.refine} if args.refine else None)
+                          {"free_knots": args.refine})
             print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
             yield row
 

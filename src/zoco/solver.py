@@ -123,8 +123,6 @@ class SolveResult:
     interrupted: bool
     backend: str = ""
     """The backend that ran the rollouts, e.g. 'cpu (2 threads)' (the config may say 'auto')."""
-    rollouts: int = 0
-    """Rollouts simulated in all phases."""
     phases: list[dict[str, Any]] = field(default_factory=list)
     """Per CEM phase (the search, then the refinement if any): samples, iterations done, best cost
     and contact errors at its end."""
@@ -134,6 +132,11 @@ class SolveResult:
     @property
     def config(self) -> SolveConfig:
         return self.problem.config
+
+    @property
+    def rollouts(self) -> int:
+        """Rollouts simulated in all phases."""
+        return sum(phase["samples"] * phase["iterations"] for phase in self.phases)
 
     def trajectory(self) -> dict[str, np.ndarray]:
         """Arrays of the best trajectory: qpos/qvel `(T + 1, ·)` including x_0, ctrl `(T, nu)`,
@@ -209,10 +212,9 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
         raise KeyboardInterrupt("interrupted before the first iteration finished")
     stage_time = {name: sum(phase.stage_time[name] for phase in phases) for name in STAGES}
     return SolveResult(problem, best, [row for phase in phases for row in phase.history],
-                       time.perf_counter() - start, stage_time, sum(s.iterations_done for s in phases),
-                       phases[-1].interrupted, backend.describe(),
-                       sum(s.iterations_done * s.samples for s in phases), [s.summary() for s in phases],
-                       [s.wall_time_s for s in phases])
+                       time.perf_counter() - start, stage_time, sum(phase.iterations_done for phase in phases),
+                       phases[-1].interrupted, backend.describe(), [phase.summary() for phase in phases],
+                       [phase.wall_time_s for phase in phases])
 
 
 def refinement(problem: Problem, knots: np.ndarray) -> Problem:
