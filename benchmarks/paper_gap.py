@@ -16,8 +16,9 @@ The paper's N and K (the defaults) take many hours on a few CPU cores; a quick c
 The task's defaults are off the paper's cost in three measured ways (README, gap section): l2
 norms, a faster v_des and a running base-position term (`--help` shows their values); `--v-des 0.5
 --position 0` gives the paper's v_des and Table II's terms; `--rest-on-arrival` asks the base to
-come to rest once the plan's last foot has landed (`cost.rest_on_arrival`); `--refine F` adds a
-second phase that searches only the last F knots of each run (`refine.free_knots`). For probes,
+come to rest once the plan's last foot has landed (`cost.rest_on_arrival`) in the search too;
+`--refine F` sets how many of the last knots the second phase searches (`refine.free_knots`; 0: no
+second phase, as the paper). For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
 section).
@@ -47,7 +48,7 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
             v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
             plan: Path | None = None, rest_on_arrival: bool = False, refine: dict | None = None,
             every: int = 50) -> dict:
-    """One gap solve; `refine`: the config's `refine` fields (e.g. {"free_knots": 6}), None: none."""
+    """One gap solve; `refine`: changes to the task's `refine` (e.g. {"free_knots": 0}), None: none."""
     config = tasks.get_task("gap").default_config()
     if mode == "implicit":
         config = tasks.contact_implicit(config)
@@ -133,7 +134,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
         for mode in args.modes:
             row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
                           args.position, warm_start, args.plan, args.rest_on_arrival,
-                          {"free_knots": args.refine})
+                          None if args.refine is None else {"free_knots": args.refine})
             print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
             yield row
 
@@ -156,10 +157,10 @@ def main() -> None:
                         help="cost.rest_on_arrival: the desired velocity is 0 once the plan's last foot has landed on "
                              "the patch it ends on (1.73 s on the shipped plan) [default: off: Table II's constant "
                              "v_des]")
-    parser.add_argument("--refine", type=int, default=0, metavar="F",
+    parser.add_argument("--refine", type=int, default=None, metavar="F",
                         help="refine.free_knots: after the K iterations, a second phase over the last F knots "
-                             f"(N {gap.refine.samples}, K {gap.refine.iterations}, init std {gap.refine.init_std:g}) "
-                             "[default: 0, none, as the paper]")
+                             f"({gap.refine.describe()}); 0: none, as the paper [default: the task's, "
+                             f"{gap.refine.free_knots}]")
     parser.add_argument("--plan", type=Path, default=None, metavar="FILE",
                         help="contact plan file of both modes [default: the shipped plan]")
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
@@ -178,9 +179,8 @@ def main() -> None:
                f"{gap.cost.position if args.position is None else args.position:g}")
     if args.rest_on_arrival:
         variant += ", rest on arrival"
-    if args.refine:
-        variant += (f", then the last {args.refine} knots refined (N = {gap.refine.samples}, "
-                    f"K = {gap.refine.iterations})")
+    refine = gap.refine if args.refine is None else gap.refine.model_copy(update={"free_knots": args.refine})
+    variant += f", then refining the {refine.describe()}" if refine.free_knots else ", no refinement"
     if args.plan is not None:
         variant += f", plan {args.plan}"
     if args.warm_bound is not None:

@@ -6,6 +6,7 @@ import math
 import signal
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -19,6 +20,7 @@ from zoco import gap, robot, scene, solver, stance, tasks
 from zoco.cli import app
 from zoco.config import ConfigError
 from zoco.plan import GAITS, ContactPlan
+from zoco.rollout import create_backend
 
 runner = CliRunner()
 P = gap.DEFAULTS
@@ -244,7 +246,9 @@ def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
 def test_default_and_contact_implicit_configs():
     config = tasks.get_task("gap").default_config()
     assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.65, 0, 0)
-    assert config.cost.norm == "l2" and config.cost.position == 20
+    assert config.cost.norm == "l2" and config.cost.position == 20 and not config.cost.rest_on_arrival
+    assert (config.refine.free_knots, config.refine.samples, config.refine.iterations) == (6, 256, 100)
+    assert config.refine_cost() == config.cost.model_copy(update={"rest_on_arrival": True})
     assert config.cost.contact == 7.5 and config.cost.forbidden == 0 and config.scene_params == P
     implicit = tasks.contact_implicit(config)
     assert implicit.cost.contact == 0 and implicit.cost.forbidden == 7.5 and implicit.cost.forbidden_patches == ["floor"]
@@ -267,6 +271,53 @@ def test_rest_on_arrival_stops_the_reference_when_the_rear_pair_lands_on_goal():
     np.testing.assert_allclose(np.diff(rest.path[:173, 0]), 0.65 * 200 / 173 * 0.01, rtol=1e-9)
     with pytest.raises(ConfigError, match="cost.rest_on_arrival: every foot .* from step 0"):
         solver.build_problem(tasks.get_task("trot").default_config().updated({"cost": {"rest_on_arrival": True}}))
+
+
+def test_a_refinement_with_its_own_cost_is_a_warm_started_solve_under_that_cost():
+    """refine.cost swaps the weights and the references they track for the second phase only:
+    the result equals the search and then a solve warm-started from it under the changed cost, bit
+    for bit, and its best cost is scored under that cost from its first iteration."""
+    config = tasks.get_task("gap").default_config().updated({
+        "cem": {"samples": 8, "iterations": 2}, "threads": 1, "seed": 3,
+        "refine": {"free_knots": 4, "samples": 8, "iterations": 2, "cost": {"rest_on_arrival": True}}})
+    problem = solver.build_problem(config)
+    both = solver.run(problem)
+    search = solver.run(solver.build_problem(config.updated({"refine": {"free_knots": 0}})))
+    warm = config.updated({"refine": {"free_knots": 0}, "cost": {"rest_on_arrival": True},
+                           "cem": {"iterations": 2, "frozen_knots": 16, "init_std": config.refine.init_std}})
+    recipe = solver.run(replace(solver.build_problem(warm), initial_mean=search.best.knots))
+    np.testing.assert_array_equal(both.best.knots, recipe.best.knots)
+    np.testing.assert_array_equal(both.best.qpos, recipe.best.qpos)
+    assert both.best.cost == recipe.best.cost and both.phases[0]["best_cost"] == search.best.cost
+    assert [row["best_cost"] for row in both.history[2:]] == [row["best_cost"] for row in recipe.history]
+    assert not np.array_equal(problem.reference.path, solver.refinement(problem, search.best.knots).reference.path)
+    with pytest.raises(ConfigError, match="refine.cost: contact: Input should be a valid number"):
+        config.updated({"refine": {"cost": {"contact": "high"}}})
+    with pytest.raises(ConfigError, match="cost.rest_on_arrival: every foot .* from step 0"):
+        solver.build_problem(tasks.get_task("trot").default_config().updated(
+            {"refine": {"free_knots": 2, "cost": {"rest_on_arrival": True}}}))
+
+
+def test_an_interrupt_before_a_refinement_with_its_own_cost_scores_keeps_the_search():
+    config = tasks.get_task("gap").default_config().updated({
+        "cem": {"samples": 8, "iterations": 2}, "threads": 1, "refine": {"samples": 8, "iterations": 2}})
+    problem = solver.build_problem(config)
+    backend = create_backend("cpu", problem.compiled, problem.stance, config.horizon, 1)
+    rollout, calls = backend.rollout, []
+
+    def ctrl_c_in_the_refinements_first_rollout(ctrl):
+        calls.append(len(ctrl))
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return rollout(ctrl)
+
+    backend.rollout = ctrl_c_in_the_refinements_first_rollout
+    result = solver.run(problem, backend)
+    backend.close()
+    search = solver.run(solver.build_problem(config.updated({"refine": {"free_knots": 0}})))
+    assert result.interrupted and result.best.cost == search.best.cost
+    np.testing.assert_array_equal(result.best.knots, search.best.knots)
+    assert result.phases[1] == {"samples": 8, "iterations": 0, "best_cost": None, "contact_errors": None}
 
 
 def test_scene_params_are_checked():
@@ -303,15 +354,24 @@ def test_metrics_goal_reached_and_floor_contacts():
 
 @pytest.mark.parametrize("implicit", [False, True])
 def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
-    args = ["solve", "gap", "-n", "16", "-k", "2", "--threads", "1", "--quiet", "--out", str(tmp_path)]
+    """The search and then the default refinement (with its own cost), at small N and K."""
+    small = tmp_path / "small.yaml"
+    small.write_text("refine: {samples: 8, iterations: 2}\n")
+    args = ["solve", "gap", "-c", str(small), "-n", "16", "-k", "2", "--threads", "1", "--quiet", "--out",
+            str(tmp_path / "out")]
     result = runner.invoke(app, args + (["--contact-implicit"] if implicit else []))
     assert result.exit_code == 0, result.output
+    header = " ".join(result.output.split())  # the console wraps long lines
+    assert "N=16 K=2, then refining the last 6 knots, N=8 K=2, init std 0.15, rest_on_arrival True seed=0" in header
+    tmp_path = tmp_path / "out"
     metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert [(p["samples"], p["iterations"]) for p in metrics["phases"]] == [(16, 2), (8, 2)]
     for key in ("goal_reached", "floor_contacts", "mean_contact_error", "patch_contacts"):
         assert key in metrics
     assert set(metrics["patch_contacts"]) == set(gap.PATCHES)
-    assert metrics["iterations"] == 2 and 0 <= metrics["mean_contact_error"] <= 1
+    assert metrics["iterations"] == 4 and 0 <= metrics["mean_contact_error"] <= 1
     config = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert config["cost"]["rest_on_arrival"] is False and config["refine"]["cost"] == {"rest_on_arrival": True}
     assert config["cost"]["contact"] == (0.0 if implicit else 7.5)
     assert config["cost"]["forbidden"] == (7.5 if implicit else 0.0)
     assert config["plan_file"] == "plan.yaml"  # the shipped plan's copy beside it, not the installed package's file
@@ -342,7 +402,7 @@ def test_paper_gap_benchmark_stopped_by_sigterm_keeps_the_stopped_run_in_its_tab
     run = subprocess.Popen([sys.executable, str(script), "-n", "8", "-k", "1000000", "--seeds", "0", "1", "--threads",
                             "1", "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = run.stdout.readline()  # the first progress line: 50 iterations done
-    assert "explicit seed 0: k 50/1000000" in first, first
+    assert "explicit seed 0: k 50/1000100" in first, first  # K and the default refinement's 100
     run.send_signal(signal.SIGTERM)
     err = run.communicate(timeout=120)[1]
     assert run.returncode == 0, err
@@ -361,16 +421,19 @@ def _paper_gap():
 
 def test_paper_gap_rest_on_arrival_reaches_the_saved_config_of_either_mode(tmp_path):
     for mode, contact in (("explicit", 7.5), ("implicit", 0.0)):
-        row = _paper_gap().run_one(mode, 0, 4, 1, 1, tmp_path, rest_on_arrival=True)
+        row = _paper_gap().run_one(mode, 0, 4, 1, 1, tmp_path, rest_on_arrival=True, refine={"free_knots": 0})
         saved = yaml.safe_load((tmp_path / f"{mode}-seed0" / "config.yaml").read_text())["cost"]
         assert row["iterations"] == 1 and saved["rest_on_arrival"] is True and saved["contact"] == contact
 
 
-def test_paper_gap_refine_adds_the_second_phase_to_a_run(tmp_path):
-    refine = {"free_knots": 6, "samples": 4, "iterations": 2}
-    row = _paper_gap().run_one("explicit", 0, 4, 1, 1, tmp_path, refine=refine)
-    saved = yaml.safe_load((tmp_path / "explicit-seed0" / "config.yaml").read_text())["refine"]
-    assert row["iterations"] == 3 and saved["free_knots"] == 6 and saved["samples"] == 4
+def test_paper_gap_refine_changes_the_tasks_second_phase(tmp_path):
+    row = _paper_gap().run_one("explicit", 0, 4, 1, 1, tmp_path / "a", refine={"free_knots": 3, "samples": 4,
+                                                                              "iterations": 2})
+    saved = yaml.safe_load((tmp_path / "a" / "explicit-seed0" / "config.yaml").read_text())["refine"]
+    assert row["iterations"] == 3 and saved["free_knots"] == 3 and saved["samples"] == 4
+    assert saved["cost"] == {"rest_on_arrival": True}  # the task's, kept
+    row = _paper_gap().run_one("explicit", 0, 4, 1, 1, tmp_path / "b", refine={"free_knots": 0})
+    assert row["iterations"] == 1
 
 
 def test_paper_gap_summary_leaves_a_stopped_run_out_of_its_mode_summary():

@@ -313,10 +313,10 @@ def test_browser_report_opens_from_file(rendered, tmp_path):
 
 def test_report_settings_name_the_cost_options_and_the_refinement():
     config = zoco.get_task("gap").default_config().updated({"cost": {"rest_on_arrival": True},
-                                                            "refine": {"free_knots": 6}})
+                                                            "refine": {"free_knots": 6, "cost": {"position": 5.0}}})
     table = report._config_table(config.model_dump(mode="json"), {})
     for label, value in (("cost norm", "l2"), ("base position weight", "20"), ("rest on arrival", "True"),
-                         ("refinement", "last 6 knots, N=256 K=50 init std 0.05")):
+                         ("refinement", "last 6 knots, N=256 K=100, init std 0.15, rest_on_arrival True, position 5.0")):
         assert f"<tr><th>{label}</th><td>{value}</td></tr>" in table
     plain = report._config_table(zoco.get_task("trot").default_config().model_dump(mode="json"), {})
     assert "<tr><th>refinement</th><td>none</td></tr>" in plain

@@ -93,7 +93,7 @@ def test_interrupt_keeps_the_best_result_so_far(tmp_path):
 def test_an_interrupt_in_the_search_skips_the_refinement_and_one_in_the_refinement_keeps_both():
     config = zoco.get_task("pronk").default_config().updated({"cem": {"samples": 16, "iterations": 2},
                                                               "refine": {"free_knots": 2, "samples": 8}})
-    assert config.total_iterations == 2 + 50
+    assert config.total_iterations == 2 + 100
     assert config.updated({"refine": {"free_knots": 0}}).total_iterations == 2
     problem = solver.build_problem(config)
 
@@ -248,7 +248,7 @@ def test_refine_is_the_search_then_a_warm_started_solve_of_its_last_knots(trot_r
     both = runner.invoke(app, ["solve", "trot", "-c", str(config), "-n", "64", "-k", "3", "--seed", "7",
                                "--threads", "1", "--quiet", "-o", str(tmp_path / "both")])
     assert both.exit_code == 0, both.output
-    assert "N=64 K=3, then the last 3 knots: N=16 K=3 seed=7" in both.output
+    assert "N=64 K=3, then refining the last 3 knots, N=16 K=3, init std 0.05 seed=7" in both.output
     config.write_text("cem: {frozen_knots: 17, init_std: 0.05}\n")
     tail = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16", "-k",
                                "3", "--seed", "7", "--threads", "1", "--quiet", "-o", str(tmp_path / "tail")])
@@ -264,7 +264,7 @@ def test_refine_is_the_search_then_a_warm_started_solve_of_its_last_knots(trot_r
     history = list(csv.DictReader((tmp_path / "both" / "history.csv").open()))
     assert [(int(r["iteration"]), int(r["phase"])) for r in history] == [(0, 0), (1, 0), (2, 0), (3, 1), (4, 1), (5, 1)]
     saved = yaml.safe_load((tmp_path / "both" / "config.yaml").read_text())
-    assert saved["refine"] == {"free_knots": 3, "samples": 16, "iterations": 3, "init_std": 0.05}
+    assert saved["refine"] == {"free_knots": 3, "samples": 16, "iterations": 3, "init_std": 0.05, "cost": {}}
     config.write_text("refine: {free_knots: 21}\n")
     refused = runner.invoke(app, ["solve", "trot", "-c", str(config), "--quiet"])
     assert refused.exit_code == 2 and "refine.free_knots (21) must be at most knots (20)" in refused.output

@@ -70,9 +70,7 @@ def solve(
         fail(str(err))
     variant = "-implicit" if contact_implicit else ""
     out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-    refine = config.refine
-    then = (f", then the last {refine.free_knots} knots: N={refine.samples} K={refine.iterations}"
-            if refine.free_knots else "")
+    then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     console.print(f"[bold]{task}[/]: N={config.cem.samples} K={config.cem.iterations}{then} seed={config.seed} "
                   f"backend={backend_choice} -> {out}")
     display = None if quiet else outputs.ProgressDisplay(config)

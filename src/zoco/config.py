@@ -74,16 +74,27 @@ class RefineConfig(_Strict):
     """A second CEM phase after the search, over the end of its best trajectory only (not in the paper).
 
     It starts from the search's best knots and searches the last `free_knots` knots of every
-    actuator with its own samples, iterations and spread: the same as a run warm-started from the
-    search's result with ``cem: {frozen_knots: knots - free_knots}`` and these settings, at the
-    same seed (see `zoco.solver.refinement`).
+    actuator with its own samples, iterations, spread and, optionally, changes to the cost: the
+    same as a run warm-started from the search's result with ``cem: {frozen_knots: knots -
+    free_knots}`` and these settings, at the same seed (see `zoco.solver.refinement`).
     """
 
     free_knots: int = Field(0, ge=0, description="knots at the end of every actuator the second phase searches; "
                             "0: no second phase")
     samples: int = Field(256, ge=2)
-    iterations: int = Field(50, ge=1)
-    init_std: float = Field(0.05, gt=0, description="initial std of the free normalized knots")
+    iterations: int = Field(100, ge=1)
+    init_std: float = Field(0.15, gt=0, description="initial std of the free normalized knots (the search's "
+                            "default; 0.05 was measured worse on the gap, README)")
+    cost: dict[str, Any] = Field(default_factory=dict, description="changes to `cost` (CostConfig fields) for "
+                                 "this phase, e.g. {rest_on_arrival: true}; empty: the search's cost")
+
+    def describe(self) -> str:
+        """One line for progress displays and reports, e.g. 'last 6 knots, N=256 K=100, init std 0.15'."""
+        if not self.free_knots:
+            return "none"
+        changes = "".join(f", {name} {value}" for name, value in self.cost.items())
+        return (f"last {self.free_knots} knots, N={self.samples} K={self.iterations}, init std {self.init_std:g}"
+                f"{changes}")
 
 
 class ModelConfig(_Strict):
@@ -149,7 +160,15 @@ class SolveConfig(_Strict):
                              "nothing would be left to search")
         if self.refine.free_knots > self.knots:
             raise ValueError(f"refine.free_knots ({self.refine.free_knots}) must be at most knots ({self.knots})")
+        self.refine_cost()  # a bad refine.cost fails on loading, not after the search
         return self
+
+    def refine_cost(self) -> CostConfig:
+        """The refinement's cost: `cost` with `refine.cost`'s changes."""
+        try:
+            return CostConfig.model_validate({**self.cost.model_dump(), **self.refine.cost})
+        except ValidationError as err:
+            raise ValueError(f"refine.cost: {_problems(err)}") from None
 
     @property
     def total_iterations(self) -> int:
@@ -178,8 +197,13 @@ def _validate(data: Any, source: str) -> SolveConfig:
     try:
         return SolveConfig.model_validate(data)
     except ValidationError as err:
-        problems = "; ".join(f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())
-        raise ConfigError(f"{source}: {problems}") from None
+        raise ConfigError(f"{source}: {_problems(err)}") from None
+
+
+def _problems(err: ValidationError) -> str:
+    """Each error as 'field.path: message'; a whole-config check's message names its fields itself."""
+    return "; ".join(str(e["ctx"]["error"]) if not e["loc"] and e["type"] == "value_error"
+                     else f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())
 
 
 PATH_FIELDS = ("plan_file", "warm_start")

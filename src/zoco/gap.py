@@ -214,9 +214,12 @@ def default_config() -> SolveConfig:
     section): Table II's terms as l2 norms (`cost.norm`), a running base-position term toward
     p_0 + v_des t (`cost.position` = 20; Table II has none), and v_des = [0.65, 0, 0] instead of
     the paper's 0.5: all feet on `goal` need the base ~1.2 m forward at the end, and 0.65 m/s for
-    2 s puts its target 1.3 m ahead (0.6 and 0.7 were measured worse)."""
+    2 s puts its target 1.3 m ahead (0.6 and 0.7 were measured worse). Then, not in the paper, a
+    second phase over the last 6 knots (`refine`) whose reference comes to rest once the rear pair
+    has landed on `goal` (`rest_on_arrival`): it took the goal reached from 4 to 10 of 10 seeds."""
     config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS), v_des=(0.65, 0.0, 0.0))
-    return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0}})
+    return config.updated({"cem": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0},
+                           "refine": {"free_knots": 6, "cost": {"rest_on_arrival": True}}})
 
 
 END_WINDOW_S = 0.1

@@ -109,10 +109,9 @@ class ProgressDisplay:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
             TimeRemainingColumn
 
-        refine = config.refine
         label = f"[bold]{config.task}[/] N={config.cem.samples}"
-        if refine.free_knots:
-            label += f", then N={refine.samples} on the last {refine.free_knots} knots"
+        if config.refine.free_knots:
+            label += f", then N={config.refine.samples} on the last {config.refine.free_knots} knots"
         self._progress = Progress(
             TextColumn(label), BarColumn(), MofNCompleteColumn(),
             TextColumn("cost {task.fields[cost]:>10}  contact err {task.fields[err]:>6}"),

@@ -12,6 +12,7 @@ from typing import Callable
 import yaml
 
 from zoco import render
+from zoco.config import RefineConfig
 from zoco.viewer import data_uri
 
 FIGURES = (("contacts.png", "Planned (thick, light) vs realized (thin, dark) contacts per foot"),
@@ -93,14 +94,12 @@ def _metrics_table(metrics: dict) -> str:
 
 def _config_table(config: dict, metrics: dict) -> str:
     cem, model, weights = config.get("cem", {}), config.get("model", {}), config.get("cost", {})
-    refine = config.get("refine", {})
     rows = [("task", config.get("task")), ("horizon T (steps)", config.get("horizon")),
             ("timestep (s)", model.get("timestep")), ("knots s", config.get("knots")), ("seed", config.get("seed")),
             ("v_des (m/s)", config.get("v_des")), ("elite fraction", cem.get("elite_fraction")),
             ("init std", cem.get("init_std")), ("cost norm", weights.get("norm")),
             ("base position weight", weights.get("position")), ("rest on arrival", weights.get("rest_on_arrival")),
-            ("refinement", f"last {refine['free_knots']} knots, N={refine['samples']} K={refine['iterations']} "
-                           f"init std {refine['init_std']:g}" if refine.get("free_knots") else "none"),
+            ("refinement", RefineConfig.model_validate(config.get("refine", {})).describe()),
             ("backend", config.get("backend")), ("stance height (m)", metrics.get("stance", {}).get("height_m"))]
     return _table("Settings", [(k, "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v))
                                for k, v in rows])

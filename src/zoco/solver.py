@@ -11,7 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
-from zoco.config import ConfigError, SolveConfig
+from zoco.config import ConfigError, CostConfig, RefineConfig, SolveConfig
 from zoco.plan import ContactPlan
 from zoco.rollout import RolloutBackend, RolloutResult, create_backend
 from zoco.rollout.base import default_threads
@@ -61,21 +61,29 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
                          f"{scene.name!r} only has for {list(scene.robot_contact_patches)}")
     plan = tasks.contact_plan(config, scene)
     stance = stances.settle(compiled)
-    rest_from = None
-    if config.cost.rest_on_arrival:
-        rest_from = plan.arrival()
-        if rest_from == 0:
-            raise ConfigError("cost.rest_on_arrival: every foot of the plan is on the patch it ends on from "
-                              "step 0 (a plan on one patch), so there is no arrival to rest after")
-    velocity, path = cost.desired_motion(stance.base_pos, np.asarray(config.v_des, dtype=float), config.horizon,
-                                         config.horizon * m.timestep, rest_from)
-    reference = cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl, velocity=velocity,
-                               path=path)
+    reference = tracking_reference(config.cost, config, stance, plan)
+    if config.refine.free_knots:
+        tracking_reference(config.refine_cost(), config, stance, plan)  # a refinement that cannot run fails now
     controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
     initial_mean = None
     if config.warm_start is not None:
         initial_mean = warm_start_knots(config.warm_start, (config.knots, compiled.model.nu))
     return Problem(config, compiled, stance, plan, reference, controls, initial_mean)
+
+
+def tracking_reference(weights: CostConfig, config: SolveConfig, stance: stances.Stance,
+                       plan: ContactPlan) -> cost.Reference:
+    """The references the cost `weights` track for `config` from `stance` under `plan` (with
+    `rest_on_arrival`, the base's desired motion depends on the plan)."""
+    rest_from = None
+    if weights.rest_on_arrival:
+        rest_from = plan.arrival()
+        if rest_from == 0:
+            raise ConfigError("cost.rest_on_arrival: every foot of the plan is on the patch it ends on from "
+                              "step 0 (a plan on one patch), so there is no arrival to rest after")
+    velocity, path = cost.desired_motion(stance.base_pos, np.asarray(config.v_des, dtype=float), config.horizon,
+                                         config.horizon * config.model.timestep, rest_from)
+    return cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl, velocity=velocity, path=path)
 
 
 def warm_start_knots(source: str | Path, shape: tuple[int, int]) -> np.ndarray:
@@ -190,9 +198,10 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
         on_iteration: ProgressCallback | None = None) -> SolveResult:
     """Optimize `problem`: CEM over all knots, then, with `refine.free_knots`, a second CEM phase
     over the end of the best trajectory (`refinement`). History rows number the iterations of both
-    phases in one sequence, with their `phase` (0: the search, 1: the refinement). Ctrl-C stops
-    after the current iteration's rollouts and returns the best result so far (with `interrupted`
-    set; an interrupted first phase skips the second)."""
+    phases in one sequence, with their `phase` (0: the search, 1: the refinement); a refinement
+    with its own cost (`refine.cost`) scores from scratch, so its best cost is under that cost.
+    Ctrl-C stops after the current iteration's rollouts and returns the best result so far (with
+    `interrupted` set; an interrupted first phase skips the second)."""
     config = problem.config
     own_backend = backend is None
     if own_backend:
@@ -202,13 +211,14 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
         phases = [_cem_phase(problem, backend, 0, Best(), 0, start, on_iteration)]
         if config.refine.free_knots and not phases[0].interrupted:
             first = phases[0]
-            phases.append(_cem_phase(refinement(problem, first.best.knots), backend, 1, first.best,
+            carried = Best() if config.refine.cost else first.best  # a cost under other weights is no bar to beat
+            phases.append(_cem_phase(refinement(problem, first.best.knots), backend, 1, carried,
                                      first.iterations_done, start, on_iteration))
     finally:
         if own_backend:
             backend.close()
-    best = phases[-1].best
-    if best.knots is None:
+    best = next((phase.best for phase in reversed(phases) if phase.best.knots is not None), None)
+    if best is None:
         raise KeyboardInterrupt("interrupted before the first iteration finished")
     stage_time = {name: sum(phase.stage_time[name] for phase in phases) for name in STAGES}
     return SolveResult(problem, best, [row for phase in phases for row in phase.history],
@@ -219,15 +229,17 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
 
 def refinement(problem: Problem, knots: np.ndarray) -> Problem:
     """`problem`'s second phase, started from `knots (s, nu)` (normalized): the same problem with
-    `refine`'s samples, iterations and initial std, and every knot but the last `refine.free_knots`
-    frozen. At the same seed it runs exactly as a solve warm-started from a result holding `knots`
-    under that config (``refine.free_knots: 0``) would."""
+    `refine`'s samples, iterations, initial std and cost changes, and every knot but the last
+    `refine.free_knots` frozen. At the same seed it runs exactly as a solve warm-started from a
+    result holding `knots` under that config (``refine.free_knots: 0``) would."""
     config = problem.config
     r = config.refine
     staged = config.updated({"cem": {"samples": r.samples, "iterations": r.iterations, "init_std": r.init_std,
                                      "frozen_knots": config.knots - r.free_knots},
-                             "refine": {"free_knots": 0}})
-    return replace(problem, config=staged, initial_mean=knots.copy())
+                             "cost": config.refine_cost().model_dump(mode="json")}
+                            ).model_copy(update={"refine": RefineConfig()})
+    reference = tracking_reference(staged.cost, staged, problem.stance, problem.plan) if r.cost else problem.reference
+    return replace(problem, config=staged, reference=reference, initial_mean=knots.copy())
 
 
 @dataclass
@@ -243,8 +255,9 @@ class _Phase:
     wall_time_s: float
 
     def summary(self) -> dict[str, Any]:
-        return {"samples": self.samples, "iterations": self.iterations_done, "best_cost": self.best.cost,
-                "contact_errors": self.best.contact_errors}
+        found = self.best.knots is not None  # else interrupted before its first iteration, with a cost of its own
+        return {"samples": self.samples, "iterations": self.iterations_done,
+                "best_cost": self.best.cost if found else None, "contact_errors": self.best.contact_errors if found else None}
 
 
 def _cem_phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, first_iteration: int,
