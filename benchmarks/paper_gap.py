@@ -9,7 +9,8 @@ under --out; the table also goes to --out/summary.md and the rows to --out/summa
 or SIGTERM stops the current run after its iteration, saves it, and ends with the table of the
 runs so far (the stopped one marked, and left out of its mode's summary row).
 
-The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check:
+The paper's N and K (the defaults) take many hours on a few CPU cores; a quick check (the task's
+second phase, N 256 and K 100, still runs after each search; `--refine 0` skips it):
 
     python benchmarks/paper_gap.py --samples 128 --iterations 50 --seeds 0 1 --threads 1
 
@@ -154,9 +155,9 @@ def main() -> None:
                         help=f"w_position, running base-position weight [default: the task's, {gap.cost.position:g}; "
                              "Table II: 0]")
     parser.add_argument("--rest-on-arrival", action="store_true",
-                        help="cost.rest_on_arrival: the desired velocity is 0 once the plan's last foot has landed on "
-                             "the patch it ends on (1.73 s on the shipped plan) [default: off: Table II's constant "
-                             "v_des]")
+                        help="cost.rest_on_arrival in the search too (the task's refinement has it): the desired "
+                             "velocity is 0 once the plan's last foot has landed on the patch it ends on (1.73 s on the "
+                             "shipped plan) [default: off: Table II's constant v_des]")
     parser.add_argument("--refine", type=int, default=None, metavar="F",
                         help="refine.free_knots: after the K iterations, a second phase over the last F knots "
                              f"({gap.refine.describe()}); 0: none, as the paper [default: the task's, "

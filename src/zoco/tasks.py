@@ -51,7 +51,8 @@ TASKS: dict[str, Task] = {
     "trot": _gait_task("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s"),
     "pronk": _gait_task("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
     "bound": _gait_task("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
-    "gap": Task("gap", "cross a 0.75 m gap on two 45-degree side walls, shipped plan, v_des = 0.65 m/s, K = 1000",
+    "gap": Task("gap", "cross a 0.75 m gap on two 45-degree side walls, shipped plan, v_des = 0.65 m/s, K = 1000, "
+                "then K = 100 over the last 6 knots",
                 lambda params: gap.gap_scene(**params), gap.default_config, gap.CONTACT_IMPLICIT, gap.metrics,
                 gap.contact_plan),
 }
