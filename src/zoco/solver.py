@@ -62,7 +62,7 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
     plan = tasks.contact_plan(config, scene)
     stance = stances.settle(compiled)
     reference = tracking_reference(config.cost, config, stance, plan)
-    if config.refine.free_knots:
+    if config.refine.free_knots and config.refine.cost:
         tracking_reference(config.refine_cost(), config, stance, plan)  # a refinement that cannot run fails now
     controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
     initial_mean = None
@@ -257,7 +257,8 @@ class _Phase:
     def summary(self) -> dict[str, Any]:
         found = self.best.knots is not None  # else interrupted before its first iteration, with a cost of its own
         return {"samples": self.samples, "iterations": self.iterations_done,
-                "best_cost": self.best.cost if found else None, "contact_errors": self.best.contact_errors if found else None}
+                "best_cost": self.best.cost if found else None,
+                "contact_errors": self.best.contact_errors if found else None}
 
 
 def _cem_phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, first_iteration: int,
