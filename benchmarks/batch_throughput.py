@@ -22,12 +22,12 @@ import time
 from pathlib import Path
 
 from zoco.batch import parse_spec, run_batch
-from zoco.dataset import Dataset
+from zoco.outputs.dataset_reader import Dataset
 
 
 def spec(samples: int, iterations: int, horizon: int):
     return parse_spec({"task": "trot", "base": {"horizon": horizon, "knots": 8,
-                                                "cem": {"samples": samples, "iterations": iterations}},
+                                                "optimizer": {"samples": samples, "iterations": iterations}},
                        "grid": {"gait": ["trot", "pronk"], "v_des": [0.3, 0.5], "seed": [0, 1]}})
 
 

@@ -23,7 +23,8 @@ import numpy as np
 
 import zoco
 from zoco import solver
-from zoco.rollout.base import backend_installed, create_backend, default_threads
+from zoco.rollout.base import default_threads
+from zoco.rollout.registry import backend_installed, create_backend
 
 _VARIANTS = {"cpu": ("cpu", {}), "mjx": ("mjx", {}), "mjx-f32": ("mjx", {"x64": False}),
              "mjx-x64": ("mjx", {"x64": True}), "warp": ("warp", {})}
@@ -32,8 +33,8 @@ _VARIANTS = {"cpu": ("cpu", {}), "mjx": ("mjx", {}), "mjx-f32": ("mjx", {"x64": 
 def measure(variant: str, n: int, horizon: int, iterations: int, threads: int | None) -> dict:
     name, options = _VARIANTS[variant]
     config = zoco.get_task("trot").default_config().updated(
-        {"cem": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads})
-    problem = solver.build_problem(config)
+        {"optimizer": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads})
+    problem = zoco.build_problem(config)
     with create_backend(name, problem.compiled, problem.stance, horizon, threads, **options) as backend:
         compile_s = backend.compile(n) if hasattr(backend, "compile") else 0.0
         marks = [(time.perf_counter(), backend.stepping_time)]
@@ -73,7 +74,8 @@ def main() -> None:
         print(f"| {r['backend']} | {r['device']} | {r['ms']:.0f} | {r['stepping_ms']:.0f} | {r['rollouts_s']:.0f} "
               f"| {r['steps_s']:.3g} | {r['compile_s']:.1f} |")
     print("# stepping: the backend's simulation call alone. compile: mjx, XLA compilation for this (N, T); warp, "
-          "warm-up minus one rollout (kernel compilation, ~0 when Warp's kernel cache has them, and CUDA graph capture)")
+          "warm-up minus one rollout (kernel compilation, ~0 when Warp's kernel cache has them, and CUDA graph "
+          "capture)")
 
 
 if __name__ == "__main__":

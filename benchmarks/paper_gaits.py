@@ -17,7 +17,10 @@ from pathlib import Path
 import mujoco
 
 import zoco
-from zoco import outputs, solver
+from zoco import solver
+from zoco.api import apply_overrides
+from zoco.config import read_config_file
+from zoco.outputs.results import write_result
 from zoco.rollout.base import default_threads
 
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}
@@ -34,15 +37,15 @@ def main() -> None:
     parser.add_argument("--config", type=Path, help="YAML config changes applied to every gait")
     parser.add_argument("--out", type=Path, default=Path("runs/paper_gaits"))
     args = parser.parse_args()
-    changes = zoco.config.read_config_file(args.config) if args.config else {}
+    changes = read_config_file(args.config) if args.config else {}
 
     rows, curves = [], {}
     for gait in args.gaits:
         config = zoco.get_task(gait).default_config().updated(changes)
-        config = solver.apply_overrides(config, {"samples": args.samples, "iterations": args.iterations,
+        config = apply_overrides(config, {"samples": args.samples, "iterations": args.iterations,
                                                  "seed": args.seed, "threads": args.threads})
-        result = solver.run(solver.build_problem(config))
-        summary = outputs.write_result(result, args.out / gait)
+        result = solver.run(zoco.build_problem(config))
+        summary = write_result(result, args.out / gait)
         rows.append({"gait": gait, **{k: summary[k] for k in (
             "mean_contact_error", "distance_m", "final_cost", "wall_time_s", "rollouts_per_second")}})
         curves[gait] = {k: result.history[k - 1]["mean_contact_error"] for k in CHECKPOINTS

@@ -31,16 +31,19 @@ import argparse
 import json
 import os
 import platform
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
-from zoco import outputs, solver, tasks
-from zoco.config import ConfigError
-from zoco.plan import PlanError
+from zoco import solver
+from zoco.api import apply_overrides
+from zoco.cli.terminal import sigterm_as_ctrl_c
+from zoco.errors import ConfigError, PlanError
+from zoco.outputs.results import write_result
+from zoco.problem import build_problem
 from zoco.rollout.base import default_threads
-from zoco.terminal import sigterm_as_ctrl_c
+from zoco.tasks import get_task
 
 MODES = ("explicit", "implicit")
 
@@ -50,12 +53,12 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
             plan: Path | None = None, rest_on_arrival: bool = False, refine: dict | None = None,
             every: int = 50) -> dict:
     """One gap solve; `refine`: changes to the task's `refine` (e.g. {"free_knots": 0}), None: none."""
-    config = tasks.get_task("gap").default_config()
+    config = get_task("gap").default_config()
     if mode == "implicit":
-        config = tasks.contact_implicit(config)
+        config = get_task("gap").contact_implicit_config(config)
     weights = {"rest_on_arrival": rest_on_arrival, **({} if position is None else {"position": position})}
     config = config.updated({"cost": weights, "refine": refine or {}})
-    config = solver.apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
+    config = apply_overrides(config, {"samples": samples, "iterations": iterations, "seed": seed,
                                              "threads": threads, "v_des": None if v_des is None else (v_des, 0.0, 0.0),
                                              "warm_start": str(warm_start) if warm_start else None,
                                              "plan_file": str(plan.resolve()) if plan else None})
@@ -67,8 +70,8 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
             print(f"  {mode} seed {seed}: k {k}/{total}, best cost {record['best_cost']:.1f}, mean contact "
                   f"error {record['mean_contact_error']:.3f}, {record['elapsed_s']:.0f} s", flush=True)
 
-    result = solver.run(solver.build_problem(config), on_iteration=report)
-    metrics = outputs.write_result(result, out / f"{mode}-seed{seed}")
+    result = solver.run(build_problem(config), on_iteration=report)
+    metrics = write_result(result, out / f"{mode}-seed{seed}")
     return {"mode": mode, "seed": seed, **{k: metrics[k] for k in (
         "goal_reached", "goal_contact_end", "floor_contacts", "mean_contact_error", "wall_time_s",
         "forward_distance_m", "interrupted", "iterations")}}
@@ -77,10 +80,10 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
 def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
                      out: Path) -> tuple[Path, dict]:
     """The warm start of `--warm-bound`: the flat bound at `v_des`; its result directory and metrics."""
-    config = solver.apply_overrides(tasks.get_task("bound").default_config(), {
+    config = apply_overrides(get_task("bound").default_config(), {
         "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "v_des": (v_des, 0.0, 0.0)})
     directory = out / f"bound-v{v_des:g}-seed{seed}"
-    metrics = outputs.write_result(solver.run(solver.build_problem(config)), directory)
+    metrics = write_result(solver.run(build_problem(config)), directory)
     return directory, metrics
 
 
@@ -141,7 +144,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
 
 
 def main() -> None:
-    gap = tasks.get_task("gap").default_config()
+    gap = get_task("gap").default_config()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", "-n", type=int, default=1024, help="N, samples per iteration")
     parser.add_argument("--iterations", "-k", type=int, default=1000, help="K, CEM iterations")
@@ -156,8 +159,8 @@ def main() -> None:
                              "Table II: 0]")
     parser.add_argument("--rest-on-arrival", action="store_true",
                         help="cost.rest_on_arrival in the search too (the task's refinement has it): the desired "
-                             "velocity is 0 once the plan's last foot has landed on the patch it ends on (1.73 s on the "
-                             "shipped plan) [default: off: Table II's constant v_des]")
+                             "velocity is 0 once the plan's last foot has landed on the patch it ends on (1.73 s on "
+                             "the shipped plan) [default: off: Table II's constant v_des]")
     parser.add_argument("--refine", type=int, default=None, metavar="F",
                         help="refine.free_knots: after the K iterations, a second phase over the last F knots "
                              f"({gap.refine.describe()}); 0: none, as the paper [default: the task's, "
@@ -170,7 +173,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.plan is not None:  # a bad plan file fails here, not after a flat warm-up solve or a first run
         try:
-            solver.build_problem(gap.updated({"plan_file": str(args.plan.resolve())}))
+            build_problem(gap.updated({"plan_file": str(args.plan.resolve())}))
         except (ConfigError, PlanError) as err:
             parser.error(str(err))
 

@@ -15,8 +15,11 @@ import argparse
 
 import numpy as np
 
-from zoco import cost, metrics, solver, tasks
+from zoco import cost, metrics, solver
+from zoco.api import apply_overrides
+from zoco.problem import build_problem
 from zoco.rollout import create_backend
+from zoco.tasks import get_task
 
 
 def main() -> None:
@@ -29,13 +32,13 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args()
 
-    config = solver.apply_overrides(tasks.get_task(args.task).default_config(), {
+    config = apply_overrides(get_task(args.task).default_config(), {
         "samples": args.samples, "iterations": args.iterations, "seed": args.seed, "threads": args.threads})
     own = config.v_des[0]
-    problem = solver.build_problem(config)
+    problem = build_problem(config)
     controls = {}
     for speed in [own, *[s for s in args.speeds if s != own]]:
-        result = solver.run(problem if speed == own else solver.build_problem(
+        result = solver.run(problem if speed == own else build_problem(
             config.updated({"v_des": [speed, *config.v_des[1:]]})))
         controls[speed] = result.best.ctrl
         summary = metrics.summarize(result)

@@ -1,7 +1,7 @@
-"""How close a zoco CEM iteration comes to MuJoCo's own stepping speed.
+"""How close a zoco iteration comes to MuJoCo's own stepping speed.
 
 In one run, for the same model, N, T and thread count, alternating:
-  (b) a full zoco CEM iteration (sample, spline, rollout, contact extraction, cost, update);
+  (b) a full zoco iteration (sample, spline, rollout, contact extraction, cost, update);
   (a) MuJoCo stepping alone: `mujoco.rollout` of the controls that iteration just rolled out,
       from the same state, with no sensors, T steps, and nothing done with the output;
 and prints the median of each in steps/s, their ratio, and (b)'s breakdown by stage. Then a
@@ -30,20 +30,22 @@ from mujoco import rollout as mj_rollout
 
 import zoco
 from zoco import solver
+from zoco.problem import Problem, build_problem
+from zoco.result import SolveResult
 from zoco.rollout import create_backend
 from zoco.rollout.base import default_threads
 from zoco.stance import STATE_SPEC
 
 
 def _config(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
-    changes = {"cem": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads,
+    changes = {"optimizer": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads,
                "knots": min(20, horizon)}
     if model:
         changes["model"] = model
     return zoco.get_task(task).default_config().updated(changes)
 
 
-def zoco_iterations(problem: solver.Problem) -> solver.SolveResult:
+def zoco_iterations(problem: Problem) -> SolveResult:
     return solver.run(problem)
 
 
@@ -51,7 +53,7 @@ class SteppingAlone:
     """(a): MuJoCo stepping `ctrl (N, T, nu)` from the stance with sensors disabled, into output
     buffers and a thread pool kept from call to call, as zoco's CPU backend keeps its own."""
 
-    def __init__(self, problem: solver.Problem, n: int, horizon: int, threads: int):
+    def __init__(self, problem: Problem, n: int, horizon: int, threads: int):
         model = self.model = problem.model
         self.initial = np.tile(problem.stance.state, (n, 1))
         self.warmstart = np.tile(problem.stance.warmstart, (n, 1))
@@ -82,9 +84,9 @@ class SteppingAlone:
         self.pool.close()
 
 
-def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> np.ndarray:
+def representative_controls(problem: Problem, n: int, seed: int = 0) -> np.ndarray:
     """Controls like those of a first CEM iteration: `(N, T, nu)`."""
-    c = problem.config.cem
+    c = problem.config.optimizer
     rng = np.random.default_rng(seed)
     mean = problem.controls.normalize(problem.stance.ctrl)
     knots = np.clip(mean + c.init_std * rng.standard_normal((n, problem.config.knots, len(mean))), -1, 1)
@@ -93,7 +95,7 @@ def representative_controls(problem: solver.Problem, n: int, seed: int = 0) -> n
 
 def compare(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
     """(b) and (a) alternating, on the same controls; returns (median steps/s of a, of b, result of b)."""
-    problem = solver.build_problem(_config(task, n, horizon, iterations, threads, model))
+    problem = build_problem(_config(task, n, horizon, iterations, threads, model))
     stepping = SteppingAlone(problem, n, horizon, threads)
     try:
         with create_backend("cpu", problem.compiled, problem.stance, horizon, threads) as backend:
@@ -124,7 +126,7 @@ def main() -> None:
 
     print(f"task {args.task}, {args.threads} threads, MuJoCo {mujoco.__version__}")
     if args.steps_only:
-        problem = solver.build_problem(_config(args.task, 1024, 200, 1, args.threads))
+        problem = build_problem(_config(args.task, 1024, 200, 1, args.threads))
         stepping = SteppingAlone(problem, 1024, 200, args.threads)
         seconds = stepping.seconds(representative_controls(problem, 1024), repeats=3)
         stepping.close()
@@ -134,7 +136,7 @@ def main() -> None:
     total = sum(result.stage_time_s.values())
     print(f"median of {args.iterations} alternating iterations")
     print(f"(a) MuJoCo stepping alone : {a:10.0f} steps/s")
-    print(f"(b) zoco CEM iteration    : {b:10.0f} steps/s   ({1024 * 200 / b:.2f} s per iteration)")
+    print(f"(b) zoco iteration        : {b:10.0f} steps/s   ({1024 * 200 / b:.2f} s per iteration)")
     print("breakdown of (b):")
     for name, seconds in result.stage_time_s.items():
         print(f"  {name:20s} {1000 * seconds / result.iterations_done:9.1f} ms  {100 * seconds / total:5.1f} %")
@@ -149,7 +151,7 @@ def main() -> None:
     print(f"{'N':>6} {'T':>5} {'s/iter':>8} {'steps/s':>10} {'peak MB':>9}")
     for horizon in horizons:
         for n in sizes:
-            problem = solver.build_problem(_config(args.task, n, horizon, 1, args.threads))
+            problem = build_problem(_config(args.task, n, horizon, 1, args.threads))
             tracemalloc.start()
             res = zoco_iterations(problem)
             peak = tracemalloc.get_traced_memory()[1]

@@ -4,20 +4,29 @@ import mujoco
 import numpy as np
 import pytest
 
-from zoco import gap, robot, scene, stance
+from zoco import stance
+from zoco.robots import get_robot
+from zoco.robots.go2_constants import FOOT_RADIUS, HOME_JOINTS
+from zoco.scenes import build, flat_scene
+from zoco.scenes.gap import DEFAULTS, gap_scene
 
 
 @pytest.fixture(scope="session")
-def flat():
+def go2():
+    return get_robot("go2")
+
+
+@pytest.fixture(scope="session")
+def flat(go2):
     """The flat scene compiled with default options, and its settled stance."""
-    compiled = scene.build(scene.flat_scene())
+    compiled = build(flat_scene(), go2)
     return compiled, stance.settle(compiled)
 
 
 @pytest.fixture(scope="session")
-def gap_compiled():
+def gap_compiled(go2):
     """The gap scene with its default parameters, compiled."""
-    return scene.build(gap.gap_scene())
+    return build(gap_scene(), go2)
 
 
 @pytest.fixture(scope="session")
@@ -37,11 +46,11 @@ def front_feet_at_start_edge(gap_compiled):
         model = compiled.model
         qpos = model.qpos0.copy()
         qpos[3:7] = (0, 0, 0, 1)
-        qpos[7:] = robot.HOME_JOINTS
+        qpos[7:] = HOME_JOINTS
         a = math.radians(angle)
-        centre = np.array([math.sin(a), 0.0, math.cos(a)]) * (robot.FOOT_RADIUS - 1e-3)
-        centre[2] += gap.DEFAULTS["start_height"] - (0.1 if angle == 90 else 0.0)
-        front = forward(model, qpos).geom_xpos[compiled.foot_geoms[0]]
+        centre = np.array([math.sin(a), 0.0, math.cos(a)]) * (FOOT_RADIUS - 1e-3)
+        centre[2] += DEFAULTS["start_height"] - (0.1 if angle == 90 else 0.0)
+        front = compiled.robot.ee_positions(forward(model, qpos))[0]
         qpos[[0, 2]] += (centre - front)[[0, 2]]
         return forward(model, qpos)
 

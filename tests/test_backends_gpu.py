@@ -7,8 +7,8 @@ float32 and must match to 1e-5. The controls saturate the +-24 N m servos, which
 zoco's implicitfast fix and where MuJoCo Warp was reported to drift (mujoco_warp issue 529).
 
 Cost on a loaded 2-core machine: one MJX compilation (~20-40 s with the XLA flag below) shared by
-every MJX test and the end-to-end solve, plus one (~15-25 s) in the N = 256 deadlock check's own process; MuJoCo Warp's first kernel compilation ~50 s at -O0, then
-~2 s from Warp's kernel cache.
+every MJX test and the end-to-end solve, plus one (~15-25 s) in the N = 256 deadlock check's own
+process; MuJoCo Warp's first kernel compilation ~50 s at -O0, then ~2 s from Warp's kernel cache.
 """
 
 import dataclasses
@@ -25,18 +25,21 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from zoco import robot, scene, solver, tasks
+import zoco
 from zoco import stance as stances
 from zoco.cli import app
-from zoco.rollout import base, create_backend
+from zoco.robots import go2_constants as go2
+from zoco.rollout import create_backend, registry
+from zoco.rollout.contacts import unpack_found
+from zoco.scenes import build, flat_scene
 
 N, T = 8, 20
-SMALL = {"horizon": T, "knots": 4, "cem": {"samples": N, "iterations": 2}}
+SMALL = {"horizon": T, "knots": 4, "optimizer": {"samples": N, "iterations": 2}}
 
 
 @pytest.fixture(scope="module")
 def problem():
-    return solver.build_problem(tasks.get_task("trot").default_config().updated(SMALL))
+    return zoco.build_problem(zoco.get_task("trot").default_config().updated(SMALL))
 
 
 @pytest.fixture(scope="module")
@@ -57,11 +60,11 @@ def cpu(problem, ctrl):
 
 def _servo_torque(result, ctrl):
     """`(N, T - 1, nu)` torque the servos ask for (before the +-24 N m clamp) at states x_1..x_{T-1}."""
-    return robot.KP * (ctrl[:, 1:] - result.qpos[:, :-1, 7:]) - robot.KD * result.qvel[:, :-1, 6:]
+    return go2.KP * (ctrl[:, 1:] - result.qpos[:, :-1, 7:]) - go2.KD * result.qvel[:, :-1, 6:]
 
 
 def test_controls_saturate_the_servos(cpu, ctrl):
-    assert (np.abs(_servo_torque(cpu, ctrl)) > robot.TORQUE_LIMIT).any()
+    assert (np.abs(_servo_torque(cpu, ctrl)) > go2.TORQUE_LIMIT).any()
 
 
 def _assert_contacts(result, cpu):
@@ -88,21 +91,21 @@ def mjx_result(problem, ctrl):
 
 def _contact_scene():
     """The flat scene with whole-robot floor sensors, and a state with the trunk pushed into the floor."""
-    compiled = scene.build(dataclasses.replace(scene.flat_scene(), robot_contact_patches=("floor",)))
+    compiled = build(dataclasses.replace(flat_scene(), robot_contact_patches=("floor",)), zoco.get_robot("go2"))
     stance = stances.settle(compiled)
     model, data = compiled.model, mujoco.MjData(compiled.model)
     mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     data.qpos[2] -= 0.23
     mujoco.mj_forward(model, data)
-    adr = np.concatenate([compiled.foot_sensor_adr.ravel(), compiled.robot_sensor_adr.ravel()])
+    adr = np.concatenate([compiled.ee_sensor_adr.ravel(), compiled.robot_sensor_adr.ravel()])
     expected = data.sensordata[adr]
-    assert expected[compiled.foot_sensor_adr.size:].sum() == 5  # four calves (their feet) and the trunk
+    assert expected[compiled.ee_sensor_adr.size:].sum() == 5  # four calves (their feet) and the trunk
     return compiled, data, expected
 
 
 def _assert_reads_like_the_cpu_sensors(compiled, data, found):
     """A backend's `found (S,)` for `data` gives the touching and robot contacts the CPU sensors give."""
-    touching, robot_contacts = base.unpack_found(compiled, np.asarray(found)[None, None])
+    touching, robot_contacts = unpack_found(compiled, np.asarray(found)[None, None])
     expected_touching, expected_robot = compiled.read_contacts(data.sensordata)
     np.testing.assert_array_equal(touching[0, 0], expected_touching)
     np.testing.assert_array_equal(robot_contacts[0, 0], expected_robot)
@@ -132,9 +135,9 @@ def test_mjx_contact_matching_checks_the_face_like_the_cpu_sensors(gap_compiled,
 
 _BATCH_OF_256 = """
 import numpy as np
-from zoco import solver, tasks
+import zoco
 from zoco.rollout import create_backend
-problem = solver.build_problem(tasks.get_task("trot").default_config().updated({"horizon": 10, "knots": 4}))
+problem = zoco.build_problem(zoco.get_task("trot").default_config().updated({"horizon": 10, "knots": 4}))
 ctrl = np.broadcast_to(problem.stance.ctrl, (256, 10, len(problem.stance.ctrl)))
 with create_backend("mjx", problem.compiled, problem.stance, 10) as backend:
     assert backend.rollout(ctrl).touching.all()
@@ -236,24 +239,24 @@ class _Probe:
 
 @pytest.mark.parametrize("gpus, chosen", [({}, "cpu"), ({"warp"}, "warp"), ({"mjx", "warp"}, "mjx")])
 def test_auto_prefers_a_gpu_backend_that_sees_a_gpu(monkeypatch, gpus, chosen):
-    monkeypatch.setattr(base, "_cuda_driver_present", lambda: True)
-    monkeypatch.setattr(base, "_backend_module", lambda name: _Probe(name in gpus))
-    name, why = base.resolve_backend("auto")
+    monkeypatch.setattr(registry, "_cuda_driver_present", lambda: True)
+    monkeypatch.setattr(registry, "_backend_module", lambda name: _Probe(name in gpus))
+    name, why = registry.resolve_backend("auto")
     assert name == chosen and why.startswith("auto:") and chosen in why
 
 
 def test_auto_without_a_cuda_driver_is_cpu_and_imports_nothing(monkeypatch):
-    monkeypatch.setattr(base, "_cuda_driver_present", lambda: False)
-    monkeypatch.setattr(base, "_backend_module", lambda name: pytest.fail("imported a GPU backend"))
-    assert base.resolve_backend("auto")[0] == "cpu"
+    monkeypatch.setattr(registry, "_cuda_driver_present", lambda: False)
+    monkeypatch.setattr(registry, "_backend_module", lambda name: pytest.fail("imported a GPU backend"))
+    assert registry.resolve_backend("auto")[0] == "cpu"
 
 
 def test_a_missing_extra_is_a_clear_error(monkeypatch):
     def missing(module):
         raise ImportError(f"No module named {module!r}")
 
-    monkeypatch.setattr(base.importlib, "import_module", missing)
+    monkeypatch.setattr(registry.importlib, "import_module", missing)
     with pytest.raises(ValueError, match=r"\[mjx\] extra"):
-        base.resolve_backend("mjx")
+        registry.resolve_backend("mjx")
     with pytest.raises(ValueError, match="unknown rollout backend"):
-        base.resolve_backend("gpu")
+        registry.resolve_backend("gpu")

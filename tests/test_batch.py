@@ -16,10 +16,12 @@ from typer.testing import CliRunner
 from zoco.batch import Job, load_spec, parse_spec, parts_dir, run_batch, solve_job, split_cores
 from zoco.cli import app
 from zoco.config import ConfigError
-from zoco.dataset import Dataset, Entry, is_timing
-from zoco.plan import GAITS
+from zoco.gaits import GAITS
+from zoco.outputs.dataset import Entry, is_timing
+from zoco.outputs.dataset_reader import Dataset
+from zoco.robots.go2_constants import FEET
 
-TINY = {"task": "trot", "base": {"horizon": 30, "knots": 4, "cem": {"samples": 8, "iterations": 2}},
+TINY = {"task": "trot", "base": {"horizon": 30, "knots": 4, "optimizer": {"samples": 8, "iterations": 2}},
         "grid": {"gait": ["trot", "pronk", "bound"], "seed": 0}}
 """Three jobs of a fraction of a second each."""
 runner = CliRunner()
@@ -82,8 +84,8 @@ def test_grid_is_the_product_of_its_axes_in_order():
     assert last.params == {"gait": "bound", "v_des": 0.6, "seed": 3}
     assert last.config.v_des == (0.6, 0.0, 0.0) and last.config.seed == 3
     assert last.config.gait.offsets == GAITS["bound"].offsets
-    assert last.config.horizon == 50 and last.config.cem.samples == 16
-    assert last.config.cem.iterations == 200  # untouched fields keep the task's defaults
+    assert last.config.horizon == 50 and last.config.optimizer.samples == 16
+    assert last.config.optimizer.iterations == 200  # untouched fields keep the task's defaults
     assert [j.config.v_des[0] for j in spec.jobs[:20:4]] == [0.2, 0.3, 0.4, 0.5, 0.6]
 
 
@@ -107,7 +109,11 @@ def test_gait_fields_ranges_union_of_grids_and_duplicates():
     ({"task": "trot", "grid": {"seeds": [1]}}, "unknown config field 'seeds'"),
     ({"task": "trot", "grid": {"threads": [1, 2]}}, "threads are chosen at run time"),
     ({"task": "trot", "grid": {"gait": ["gallop"]}}, "unknown gait preset 'gallop'"),
-    ({"task": "trot", "grid": {"cem.samples": [1]}}, "cem.samples"),
+    ({"task": "trot", "grid": {"optimizer.samples": [1]}},
+     "optimizer.samples: Input should be greater than or equal to 2"),
+    ({"task": "trot", "grid": {"cem.samples": [1]}}, "cem.samples: Input should be greater than or equal to 2"),
+    ({"task": "trot", "grid": {"optimizer.name": ["annealing"]}},
+     "unknown optimizer 'annealing'; available optimizers: cem"),
     ({"task": "trot", "grid": {"seed": {"range": [0, 4, 0]}}}, "step must not be 0"),
     ({"task": "trot", "grid": {"seed": []}}, "no values"),
     ({"grid": {"seed": [0]}}, "no task"),
@@ -121,9 +127,9 @@ def test_spec_errors_name_the_problem(spec, message):
 
 def test_plan_files_are_resolved_next_to_the_spec_and_identified_by_content(tmp_path):
     (tmp_path / "plans").mkdir()
-    GAITS["trot"].plan(30, 0.01).save(tmp_path / "plans" / "a.yaml")
-    GAITS["trot"].plan(30, 0.01).save(tmp_path / "plans" / "b.yaml")
-    GAITS["pronk"].plan(30, 0.01).save(tmp_path / "plans" / "c.yaml")
+    GAITS["trot"].plan(30, 0.01, FEET).save(tmp_path / "plans" / "a.yaml")
+    GAITS["trot"].plan(30, 0.01, FEET).save(tmp_path / "plans" / "b.yaml")
+    GAITS["pronk"].plan(30, 0.01, FEET).save(tmp_path / "plans" / "c.yaml")
     path = tmp_path / "spec.yaml"
     path.write_text(yaml.safe_dump({"task": "trot", "base": {"horizon": 30},
                                     "grid": {"plan_file": ["plans/a.yaml", "plans/b.yaml", "plans/c.yaml"]}}))
@@ -149,7 +155,8 @@ def test_job_identity_ignores_threads_and_default_split_fills_the_cores():
 def test_example_spec_is_a_handful_of_short_jobs():
     spec = load_spec(Path(__file__).parents[1] / "examples" / "batch" / "small.yaml")
     assert 4 <= len(spec.jobs) <= 16
-    assert all(j.config.horizon * j.config.cem.samples * j.config.cem.iterations <= 100_000 for j in spec.jobs)
+    budgets = [j.config.horizon * j.config.optimizer.samples * j.config.optimizer.iterations for j in spec.jobs]
+    assert max(budgets) <= 100_000
 
 
 def test_cli_lists_runs_and_resumes(tmp_path):

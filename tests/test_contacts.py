@@ -1,7 +1,7 @@
 import mujoco
 import numpy as np
 
-from zoco import robot
+from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
 
 
@@ -13,13 +13,13 @@ def test_settled_stance_is_at_rest_with_feet_on_the_floor(flat):
     compiled, stance = flat
     assert stance.residual_speed < 0.02
     assert 0.25 < stance.height < 0.3
-    np.testing.assert_allclose(stance.joints, robot.HOME_JOINTS, atol=0.05)
+    np.testing.assert_allclose(stance.joints, HOME_JOINTS, atol=0.05)
     data = mujoco.MjData(compiled.model)
     mujoco.mj_setState(compiled.model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     mujoco.mj_forward(compiled.model, data)
     touching = {(data.contact[i].geom1, data.contact[i].geom2) for i in range(data.ncon)}
     floor = compiled.patch_geoms[0]
-    assert all((floor, foot) in touching or (foot, floor) in touching for foot in compiled.foot_geoms)
+    assert all((floor, foot) in touching or (foot, floor) in touching for foot in compiled.robot.ee_ids)
     assert data.ncon == 4  # only the feet touch: no calf or trunk contact
 
 
@@ -41,7 +41,7 @@ def test_resting_feet_are_detected_on_floor_and_a_lifted_foot_on_none(flat):
     # Cross-check the sensors against the foot's height from forward kinematics.
     data.qpos[:] = result.qpos[1, 20]
     mujoco.mj_kinematics(compiled.model, data)
-    assert data.geom_xpos[compiled.foot_geoms[0], 2] - robot.FOOT_RADIUS > 0.01
+    assert compiled.robot.ee_positions(data)[0, 2] - FOOT_RADIUS > 0.01
     assert lifted[:, 1:3].all()  # FR and RL keep supporting the robot
 
 
@@ -75,11 +75,12 @@ def test_an_unstable_rollout_is_flagged_not_raised(flat):
     assert result.diverged[1]
 
 
-def test_drawing_shapes_change_no_physics(flat):
-    from zoco import scene, stance as stances
+def test_drawing_shapes_change_no_physics(flat, go2):
+    from zoco import stance as stances
+    from zoco.scenes import build, flat_scene
 
     compiled, stance = flat
-    drawn = scene.build(scene.flat_scene(), robot.RobotOptions(visual=True))
+    drawn = build(flat_scene(), go2, visual=True)
     assert drawn.model.ngeom > compiled.model.ngeom
     drawn_stance = stances.settle(drawn)
     np.testing.assert_array_equal(drawn_stance.state, stance.state)
@@ -92,23 +93,27 @@ def test_drawing_shapes_change_no_physics(flat):
         np.testing.assert_array_equal(lean.rollout(ctrl).qpos, full.rollout(ctrl).qpos)
 
 
-def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
+def test_explicit_contact_pairs_change_no_contacts(flat, go2, monkeypatch):
     """zoco collides robot geoms with patches through explicit pairs; MuJoCo's own contype /
     conaffinity filtering (with the pairs left out) gives the same contacts: bit-identical
     trajectories on the flat floor, the same up to round-off on the gap's boxes."""
-    from zoco import gap, scene, stance as stances
+    from zoco import stance as stances
+    from zoco.scenes import compile as scene_compile
+    from zoco.scenes import flat_scene
+    from zoco.scenes.gap import PATCHES, gap_scene
 
     compiled, stance = flat
     assert compiled.model.npair == 5  # four feet and the trunk, on the floor
     assert not compiled.model.geom_contype.any() and not compiled.model.geom_conaffinity.any()
-    paired_gap = scene.build(gap.gap_scene())
-    assert paired_gap.model.npair == 5 * len(gap.PATCHES)
-    monkeypatch.setattr(scene, "_collide_by_pairs", lambda spec: None)
-    filtered, filtered_gap = scene.build(scene.flat_scene()), scene.build(gap.gap_scene())
+    paired_gap = scene_compile.build(gap_scene(), go2)
+    assert paired_gap.model.npair == 5 * len(PATCHES)
+    monkeypatch.setattr(scene_compile, "_collide_by_pairs", lambda spec: None)
+    filtered, filtered_gap = scene_compile.build(flat_scene(), go2), scene_compile.build(gap_scene(), go2)
     assert filtered.model.npair == 0 and filtered.model.geom_contype.any()
     rng = np.random.default_rng(0)
     for paired, unpaired, atol in ((compiled, filtered, 0.0), (paired_gap, filtered_gap, 1e-9)):
-        paired_stance, unpaired_stance = (stance if paired is compiled else stances.settle(paired)), stances.settle(unpaired)
+        paired_stance = stance if paired is compiled else stances.settle(paired)
+        unpaired_stance = stances.settle(unpaired)
         np.testing.assert_array_equal(paired_stance.state, unpaired_stance.state)
         ctrl = _hold(paired_stance, 60, n=8) + 0.3 * rng.standard_normal((8, 60, paired.model.nu))
         with create_backend("cpu", paired, paired_stance, 60, threads=1) as a, \
@@ -120,8 +125,8 @@ def test_explicit_contact_pairs_change_no_contacts(flat, monkeypatch):
         assert with_pairs.touching.any() and not with_pairs.touching.all()
 
 
-_MIRRORED_LEGS = [robot.FEET.index(leg[0] + {"L": "R", "R": "L"}[leg[1]]) for leg in robot.FEET]
-"""For each leg in `robot.FEET` order, the index of its left-right twin."""
+_MIRRORED_LEGS = [FEET.index(leg[0] + {"L": "R", "R": "L"}[leg[1]]) for leg in FEET]
+"""For each leg in `FEET` order, the index of its left-right twin."""
 
 
 def _mirror_joints(x):

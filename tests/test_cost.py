@@ -2,9 +2,18 @@ import numpy as np
 import pytest
 
 from zoco.config import CostConfig
-from zoco.cost import (TERMS, CostBreakdown, Reference, contact_mismatch, desired_motion, evaluate, orientation_error,
-                       realized_patch)
+from zoco.cost import (
+    TERMS,
+    CostBreakdown,
+    Reference,
+    contact_mismatch,
+    desired_motion,
+    evaluate,
+    orientation_error,
+    realized_patch,
+)
 from zoco.plan import ContactPlan
+from zoco.robots.go2_constants import FEET
 
 NU = 12
 
@@ -32,7 +41,7 @@ def _state(T=2):
 
 def test_each_cost_term_on_a_hand_computed_state():
     qpos, qvel, ctrl = _state()
-    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",))
+    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",), end_effectors=FEET)
     touching = np.zeros((1, 2, 4, 1), bool)
     touching[0, 0, [0, 2], 0] = True   # step 0: FL right, FR missing, RL wrong (swing), RR right
     touching[0, 1, [0, 3], 0] = True   # step 1: all right
@@ -66,7 +75,7 @@ def test_each_cost_term_on_a_hand_computed_state():
 
 def test_l2_norm_terms_on_the_hand_computed_state():
     qpos, qvel, ctrl = _state()
-    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",))
+    plan = ContactPlan(np.array([[0, 0, -1, -1], [0, -1, -1, 0]]), ("floor",), end_effectors=FEET)
     touching = np.zeros((1, 2, 4, 1), bool)
     weights = CostConfig(norm="l2", running_scale=2.0)
     got = evaluate(qpos, qvel, ctrl, touching, np.zeros((1, 2)), np.array([False]), plan, _reference(),
@@ -92,7 +101,7 @@ def test_running_position_term_tracks_the_straight_path_to_the_goal():
     """Reference path p_0 + v_des t dt: (1.5, 2, 0.3) at t = 1 and (2, 2, 0.3) at t = 2 against the
     base held at (1.5, 2, 0.4)."""
     qpos, qvel, ctrl = _state()
-    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",), end_effectors=FEET)
     touching = np.ones((1, 2, 4, 1), bool)
     for norm, expected in (("squared", 0.1**2 + 0.5**2 + 0.1**2), ("l2", 0.1 + np.hypot(0.5, 0.1))):
         weights = CostConfig(position=3.0, running_scale=2.0, norm=norm)
@@ -119,7 +128,7 @@ def test_velocity_position_and_terminal_terms_under_a_reference_that_rests():
     """Rest from row 1 of 2 (dt 1 s): desired velocity (1, 0, 0) then 0, path x 2 then 2, the goal
     (2, 2, 0.3) as without rest; the state moves at (1, 2, 0) held at (1.5, 2, 0.4)."""
     qpos, qvel, ctrl = _state()
-    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",), end_effectors=FEET)
     touching = np.ones((1, 2, 4, 1), bool)
     weights = CostConfig(position=3.0, running_scale=2.0)
     got = evaluate(qpos, qvel, ctrl, touching, np.zeros((1, 2)), np.array([False]), plan,
@@ -135,7 +144,7 @@ def test_diverged_samples_cost_infinity():
     qvel = np.concatenate([qvel, qvel])
     ctrl = np.concatenate([ctrl, ctrl])
     qpos[1, 1, 0] = np.nan
-    plan = ContactPlan(np.zeros((2, 4), int), ("floor",))
+    plan = ContactPlan(np.zeros((2, 4), int), ("floor",), end_effectors=FEET)
     c = evaluate(qpos, qvel, ctrl, np.ones((2, 2, 4, 1), bool), np.zeros((2, 2)), np.array([True, False]), plan,
                  _reference(), CostConfig())
     assert np.isinf(c.total).all()
@@ -148,7 +157,7 @@ def test_blocks_of_samples_cost_exactly_what_the_whole_batch_costs():
     qpos, qvel = rng.standard_normal((n, T, 7 + NU)), rng.standard_normal((n, T, 6 + NU))
     ctrl, touching = rng.standard_normal((n, T, NU)), rng.random((n, T, 4, 1)) < 0.5
     forbidden, diverged = rng.integers(0, 3, (n, T)), np.arange(n) == 4
-    plan = ContactPlan(rng.integers(-1, 1, (T, 4)), ("floor",))
+    plan = ContactPlan(rng.integers(-1, 1, (T, 4)), ("floor",), end_effectors=FEET)
 
     def cost(b):
         return evaluate(qpos[b], qvel[b], ctrl[b], touching[b], forbidden[b], diverged[b], plan, _reference(T),
@@ -162,7 +171,7 @@ def test_blocks_of_samples_cost_exactly_what_the_whole_batch_costs():
 
 
 def test_contact_mismatch_uses_the_planned_patch():
-    plan = ContactPlan(np.array([[1, 0, -1, -1]]), ("floor", "wall"))
+    plan = ContactPlan(np.array([[1, 0, -1, -1]]), ("floor", "wall"), end_effectors=FEET)
     touching = np.zeros((1, 1, 4, 2), bool)
     touching[0, 0, 0, 0] = True    # FL planned on wall, touches floor: wrong
     touching[0, 0, 1, 0] = True    # FR planned on floor, touches floor: right

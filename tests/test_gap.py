@@ -16,14 +16,25 @@ import yaml
 from scipy.optimize import least_squares
 from typer.testing import CliRunner
 
-from zoco import gap, robot, scene, solver, stance, tasks
+from zoco import solver, stance
 from zoco.cli import app
 from zoco.config import ConfigError
-from zoco.plan import GAITS, ContactPlan
+from zoco.gaits import GAITS
+from zoco.plan import ContactPlan
+from zoco.problem import build_problem, refinement
+from zoco.result import Best, SolveResult
+from zoco.robots import get_robot
+from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
+from zoco.scenes import build
+from zoco.scenes.gap import DEFAULTS, PATCHES, gap_scene
+from zoco.tasks import get_task
+from zoco.tasks.gap import crossing_plan, plan_path
 
 runner = CliRunner()
-P = gap.DEFAULTS
+P = DEFAULTS
+GO2 = get_robot("go2")
+GO2_LAYOUT = build(gap_scene(), GO2).robot
 WALL_OF = {"FL": "wall_left", "RL": "wall_left", "FR": "wall_right", "RR": "wall_right"}
 
 
@@ -55,11 +66,12 @@ def _found(compiled, data):
 
 def test_patches_are_named_and_placed_as_specified(compiled):
     sc = compiled.scene
-    assert sc.patch_names == gap.PATCHES and sc.start_patch == "start" and sc.robot_contact_patches == ("floor",)
+    assert sc.patch_names == PATCHES and sc.start_patch == "start" and sc.robot_contact_patches == ("floor",)
     start, goal = sc.patch("start"), sc.patch("goal")
     assert start.pos[0] + start.size[0] == pytest.approx(0.0)  # start edge at x = 0
     assert goal.pos[0] - goal.size[0] == pytest.approx(P["gap_length"])  # gap of l_gap
-    assert start.top_height() == pytest.approx(P["start_height"]) and goal.top_height() == pytest.approx(P["goal_height"])
+    assert start.top_height() == pytest.approx(P["start_height"])
+    assert goal.top_height() == pytest.approx(P["goal_height"])
     data = _data(compiled, compiled.model.qpos0)
     for wall, side in (("wall_left", 1.0), ("wall_right", -1.0)):
         point, normal = _face(compiled, data, wall, height=0.1)
@@ -72,15 +84,15 @@ def test_patches_are_named_and_placed_as_specified(compiled):
 
 
 def test_a_foot_placed_on_each_wall_is_detected_on_that_wall_only(compiled):
-    for i, foot in enumerate(robot.FEET):
+    for i, foot in enumerate(FEET):
         qpos = compiled.model.qpos0.copy()
-        qpos[7:] = robot.HOME_JOINTS
+        qpos[7:] = HOME_JOINTS
         data = _data(compiled, qpos)
         point, normal = _face(compiled, data, WALL_OF[foot], height=0.1)
         # Shift the whole robot so this foot sphere sinks 1 mm into the face; the others stay in the air.
-        qpos[:3] += point + (robot.FOOT_RADIUS - 1e-3) * normal - data.geom_xpos[compiled.foot_geoms[i]]
+        qpos[:3] += point + (FOOT_RADIUS - 1e-3) * normal - data.geom_xpos[compiled.robot.ee_ids[i]]
         data = _data(compiled, qpos)
-        expected = np.zeros((4, len(gap.PATCHES)), bool)
+        expected = np.zeros((4, len(PATCHES)), bool)
         expected[i, compiled.patch_names.index(WALL_OF[foot])] = True
         np.testing.assert_array_equal(_found(compiled, data), expected, err_msg=foot)
         assert data.sensordata[compiled.robot_sensor_adr].sum() == 0  # nothing on the floor
@@ -93,8 +105,8 @@ def test_robot_starts_on_start_near_its_edge_and_touches_the_floor_when_dropped(
     mujoco.mj_forward(compiled.model, data)
     found = _found(compiled, data)
     assert found[:, 0].all() and not found[:, 1:].any()  # every foot on start and nothing else
-    front_x = data.geom_xpos[compiled.foot_geoms[:2], 0]
-    assert np.all((-0.1 < front_x) & (front_x < -robot.FOOT_RADIUS))
+    front_x = data.geom_xpos[compiled.robot.ee_ids[:2], 0]
+    assert np.all((front_x > -0.1) & (front_x < -FOOT_RADIUS))
     assert st.height == pytest.approx(P["start_height"] + 0.28, abs=0.02)
     data.qpos[:3] = (P["gap_length"] / 2, 0.0, 0.2)  # in the pit, feet through the floor
     mujoco.mj_forward(compiled.model, data)
@@ -106,33 +118,33 @@ def test_robot_starts_on_start_near_its_edge_and_touches_the_floor_when_dropped(
 def test_a_foot_counts_on_a_box_patch_only_on_its_upper_face(compiled, front_feet_at_start_edge, angle, on_start):
     data = front_feet_at_start_edge(angle)
     start = compiled.patch_names.index("start")
-    np.testing.assert_array_equal(data.sensordata[compiled.foot_sensor_adr[:, start]] > 0, [1, 1, 0, 0])  # in contact
-    expected = np.zeros((4, len(gap.PATCHES)), bool)
+    np.testing.assert_array_equal(data.sensordata[compiled.ee_sensor_adr[:, start]] > 0, [1, 1, 0, 0])  # in contact
+    expected = np.zeros((4, len(PATCHES)), bool)
     expected[:2, start] = on_start  # but standing on `start` only within 45 degrees of its top's normal
     np.testing.assert_array_equal(_found(compiled, data), expected)
 
 
 def test_face_angle_180_counts_every_face_of_a_box(front_feet_at_start_edge):
-    every_face = scene.build(gap.gap_scene(face_angle=180))
+    every_face = build(gap_scene(face_angle=180), GO2)
     assert np.isneginf(every_face.face_min_cos).all() and every_face.model.nsensordata < 40  # found counts only
     touching = _found(every_face, front_feet_at_start_edge(90, every_face))
     assert touching[:2, 0].all() and not touching[2:].any()
     with pytest.raises(ConfigError, match="face_angle"):
-        gap.gap_scene(face_angle=200)
+        gap_scene(face_angle=200)
 
 
 def test_a_foot_on_a_wall_slabs_end_does_not_count_as_on_the_wall(compiled):
     qpos = compiled.model.qpos0.copy()
-    qpos[7:] = robot.HOME_JOINTS
+    qpos[7:] = HOME_JOINTS
     data = _data(compiled, qpos)
     # The end face of `wall_right` at x = 0 faces -x; press FR into it from behind, halfway up the face.
     point, _ = _face(compiled, data, "wall_right", height=0.1)
-    point[0] = -(robot.FOOT_RADIUS - 1e-3)
+    point[0] = -(FOOT_RADIUS - 1e-3)
     point[1:] -= 0.01 * compiled.face_normals[compiled.patch_names.index("wall_right")][1:]  # inside the slab
-    qpos[:3] += point - data.geom_xpos[compiled.foot_geoms[robot.FEET.index("FR")]]
+    qpos[:3] += point - data.geom_xpos[compiled.robot.ee_ids[FEET.index("FR")]]
     data = _data(compiled, qpos)
     wall = compiled.patch_names.index("wall_right")
-    assert data.sensordata[compiled.foot_sensor_adr[robot.FEET.index("FR"), wall]] > 0
+    assert data.sensordata[compiled.ee_sensor_adr[FEET.index("FR"), wall]] > 0
     assert not _found(compiled, data)[:, wall].any()
 
 
@@ -143,17 +155,17 @@ def _feet_on_walls_pose(compiled, base_z):
     data.qpos[:7] = (P["gap_length"] / 2, 0, base_z, 1, 0, 0, 0)
     mujoco.mj_kinematics(model, data)
     targets = []
-    for i, foot in enumerate(robot.FEET):
+    for foot in FEET:
         point, normal = _face(compiled, _data(compiled, model.qpos0), WALL_OF[foot])
         point[0] = data.xpos[model.body(f"{foot}_thigh").id, 0]
-        targets.append(point + robot.FOOT_RADIUS * normal)
+        targets.append(point + FOOT_RADIUS * normal)
 
     def residual(q):
         data.qpos[7:] = q
         mujoco.mj_kinematics(model, data)
-        return (data.geom_xpos[compiled.foot_geoms] - targets).ravel()
+        return (data.geom_xpos[compiled.robot.ee_ids] - targets).ravel()
 
-    fit = least_squares(residual, robot.HOME_JOINTS, bounds=(model.jnt_range[1:, 0], model.jnt_range[1:, 1]))
+    fit = least_squares(residual, HOME_JOINTS, bounds=(model.jnt_range[1:, 0], model.jnt_range[1:, 1]))
     return data.qpos.copy(), np.abs(fit.fun).max()
 
 
@@ -172,43 +184,42 @@ def test_the_walls_are_within_reach_and_carry_the_robot(compiled):
         ctrl += 0.01 * (qpos[7:] - data.qpos[7:])
     assert data.qpos[2] > P["start_height"] + 0.15
     found = _found(compiled, data)
-    for i, foot in enumerate(robot.FEET):
+    for i, foot in enumerate(FEET):
         assert found[i, compiled.patch_names.index(WALL_OF[foot])], foot
     assert data.sensordata[compiled.robot_sensor_adr].sum() == 0
 
 
 def test_shipped_plan_validates_and_crosses_from_start_to_goal_on_the_walls():
-    config = tasks.get_task("gap").default_config()
-    sc = gap.gap_scene(**config.scene_params)
-    plan = tasks.contact_plan(config, sc)  # validates patches, horizon and dt against the scene
-    assert plan.horizon == 200 and plan.dt == 0.01 and plan.patch_names == gap.PATCHES
-    names = np.array([*gap.PATCHES, "swing"])[plan.patch]
+    config = get_task("gap").default_config()
+    plan = _plan_of(config)  # validates patches, horizon and dt against the scene
+    assert plan.horizon == 200 and plan.dt == 0.01 and plan.patch_names == PATCHES
+    names = np.array([*PATCHES, "swing"])[plan.patch]
     assert (names[0] == "start").all() and (names[-1] == "goal").all()
     assert "floor" not in names
-    for i, foot in enumerate(robot.FEET):
+    for i, foot in enumerate(FEET):
         used = [n for k, n in enumerate(names[:, i]) if n != "swing" and (k == 0 or names[k - 1, i] != n)]
         assert used[0] == "start" and used[-1] == "goal" and WALL_OF[foot] in used, (foot, used)
         other = "wall_right" if WALL_OF[foot] == "wall_left" else "wall_left"
         assert other not in used
-    assert ContactPlan.load(gap.plan_path()).patch_names == ("start", "wall_left", "wall_right", "goal")
+    assert ContactPlan.load(plan_path()).patch_names == ("start", "wall_left", "wall_right", "goal")
 
 
 def test_shipped_plan_is_the_crossing_plan_design():
-    shipped = ContactPlan.load(gap.plan_path())
-    designed = gap.crossing_plan()
+    shipped = ContactPlan.load(plan_path())
+    designed = crossing_plan(GO2_LAYOUT)
     assert shipped.patch_names == designed.patch_names and np.array_equal(shipped.patch, designed.patch)
 
 
 def _plan_of(config):
-    return tasks.contact_plan(config, gap.gap_scene(**config.scene_params))
+    return get_task("gap").plan_for(config, build(gap_scene(**config.scene_params), GO2))
 
 
 def test_plan_file_null_gives_the_crossing_plan_of_the_configs_gap_and_horizon():
-    config = tasks.get_task("gap").default_config().updated({"plan_file": None})
-    shipped = ContactPlan.load(gap.plan_path())
+    config = get_task("gap").default_config().updated({"plan_file": None})
+    shipped = ContactPlan.load(plan_path())
     assert np.array_equal(_plan_of(config).patch, shipped.patch)  # the default geometry: the shipped plan
     shorter = config.updated({"scene_params": {"gap_length": 0.5}})
-    assert np.array_equal(_plan_of(shorter).patch, gap.crossing_plan({"gap_length": 0.5}).patch)
+    assert np.array_equal(_plan_of(shorter).patch, crossing_plan(GO2_LAYOUT, {"gap_length": 0.5}).patch)
     assert not np.array_equal(_plan_of(shorter).patch, _plan_of(config).patch)
     longer = _plan_of(config.updated({"horizon": 250}))
     assert longer.horizon == 250 and (np.array(longer.patch_names)[longer.patch[-1]] == "goal").all()
@@ -220,49 +231,50 @@ def test_plan_file_null_gives_the_crossing_plan_of_the_configs_gap_and_horizon()
                                             ({"scene_params": {"start_offset": 0.3}}, "start_offset 0.3"),
                                             ({"horizon": 250, "knots": 25}, "horizon 250")])
 def test_the_shipped_plan_is_refused_for_a_geometry_it_was_not_made_for(changes, named):
-    config = tasks.get_task("gap").default_config().updated(changes)
+    config = get_task("gap").default_config().updated(changes)
     with pytest.raises(ConfigError, match=f"made for gap_length 0.75, start_offset 0.24, horizon 200; this config "
                                           f"has {named}. Set `plan_file: null`"):
         _plan_of(config)
 
 
 def test_the_shipped_plan_stays_with_walls_moved():  # the walls are not part of the plan's design
-    moved = tasks.get_task("gap").default_config().updated({"scene_params": {**P, "wall_distance": 0.2}})
-    assert np.array_equal(_plan_of(moved).patch, ContactPlan.load(gap.plan_path()).patch)
+    moved = get_task("gap").default_config().updated({"scene_params": {**P, "wall_distance": 0.2}})
+    assert np.array_equal(_plan_of(moved).patch, ContactPlan.load(plan_path()).patch)
 
 
 def test_crossing_plan_refuses_a_base_too_slow_to_reach_the_goal():
     with pytest.raises(ValueError, match="cannot reach goal"):
-        gap.crossing_plan(speed=0.4)
+        crossing_plan(GO2_LAYOUT, speed=0.4)
     # a base at v_des from the first step travels v_des T = 1 m: the rear feet still end short of goal
     with pytest.raises(ValueError, match="RL's last stance cannot reach goal: base at 0.76 m"):
-        gap.crossing_plan(speed=0.5, ramp=0.01)
+        crossing_plan(GO2_LAYOUT, speed=0.5, ramp=0.01)
     with pytest.raises(ValueError, match="cannot reach goal"):
-        gap.crossing_plan(gait=GAITS["trot"])  # lands a rear foot at 1.7 s, too early
+        crossing_plan(GO2_LAYOUT, gait=GAITS["trot"])  # lands a rear foot at 1.7 s, too early
     with pytest.raises(ValueError, match=r"FL's stance at steps \[61, 87\): no foothold within 0.05 m"):
-        gap.crossing_plan(reach=0.05)  # the base moves more than 2 reach during the stance
+        crossing_plan(GO2_LAYOUT, reach=0.05)  # the base moves more than 2 reach during the stance
 
 
 def test_default_and_contact_implicit_configs():
-    config = tasks.get_task("gap").default_config()
-    assert config.cem.iterations == 1000 and config.cem.samples == 1024 and config.v_des == (0.65, 0, 0)
+    config = get_task("gap").default_config()
+    assert config.optimizer.iterations == 1000 and config.optimizer.samples == 1024 and config.v_des == (0.65, 0, 0)
     assert config.cost.norm == "l2" and config.cost.position == 20 and not config.cost.rest_on_arrival
     assert (config.refine.free_knots, config.refine.samples, config.refine.iterations) == (6, 256, 100)
     assert config.refine_cost() == config.cost.model_copy(update={"rest_on_arrival": True})
     assert config.cost.contact == 7.5 and config.cost.forbidden == 0 and config.scene_params == P
-    implicit = tasks.contact_implicit(config)
-    assert implicit.cost.contact == 0 and implicit.cost.forbidden == 7.5 and implicit.cost.forbidden_patches == ["floor"]
+    implicit = get_task("gap").contact_implicit_config(config)
+    assert implicit.cost.contact == 0 and implicit.cost.forbidden == 7.5
+    assert implicit.cost.forbidden_patches == ["floor"]
     unchanged = implicit.updated({"cost": {"contact": 7.5, "forbidden": 0.0, "forbidden_patches": []}})
     assert unchanged == config  # nothing else differs
     with pytest.raises(ConfigError, match="no contact-implicit"):
-        tasks.contact_implicit(tasks.get_task("trot").default_config())
+        get_task("trot").contact_implicit_config(get_task("trot").default_config())
 
 
 def test_rest_on_arrival_stops_the_reference_when_the_rear_pair_lands_on_goal():
-    config = tasks.get_task("gap").default_config()
-    plain = solver.build_problem(config).reference
-    rest = solver.build_problem(config.updated({"cost": {"rest_on_arrival": True}})).reference
-    assert ContactPlan.load(gap.plan_path()).arrival() == 173  # the rear pair on goal from 1.73 s; the
+    config = get_task("gap").default_config()
+    plain = build_problem(config).reference
+    rest = build_problem(config.updated({"cost": {"rest_on_arrival": True}})).reference
+    assert ContactPlan.load(plan_path()).arrival() == 173  # the rear pair on goal from 1.73 s; the
     # front pair's later step on goal does not count: it is already on the patch it ends on
     np.testing.assert_array_equal(rest.velocity[173:], 0.0)
     np.testing.assert_allclose(rest.velocity[:173], np.tile([0.65 * 200 / 173, 0.0, 0.0], (173, 1)), rtol=1e-15)
@@ -270,38 +282,38 @@ def test_rest_on_arrival_stops_the_reference_when_the_rear_pair_lands_on_goal():
     np.testing.assert_allclose(rest.goal, plain.goal, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.diff(rest.path[:173, 0]), 0.65 * 200 / 173 * 0.01, rtol=1e-9)
     with pytest.raises(ConfigError, match="cost.rest_on_arrival: every foot .* from step 0"):
-        solver.build_problem(tasks.get_task("trot").default_config().updated({"cost": {"rest_on_arrival": True}}))
+        build_problem(get_task("trot").default_config().updated({"cost": {"rest_on_arrival": True}}))
 
 
 def test_a_refinement_with_its_own_cost_is_a_warm_started_solve_under_that_cost():
     """refine.cost swaps the weights and the references they track for the second phase only:
     the result equals the search and then a solve warm-started from it under the changed cost, bit
     for bit, and its best cost is scored under that cost from its first iteration."""
-    config = tasks.get_task("gap").default_config().updated({
-        "cem": {"samples": 8, "iterations": 2}, "threads": 1, "seed": 3,
+    config = get_task("gap").default_config().updated({
+        "optimizer": {"samples": 8, "iterations": 2}, "threads": 1, "seed": 3,
         "refine": {"free_knots": 4, "samples": 8, "iterations": 2, "cost": {"rest_on_arrival": True}}})
-    problem = solver.build_problem(config)
+    problem = build_problem(config)
     both = solver.run(problem)
-    search = solver.run(solver.build_problem(config.updated({"refine": {"free_knots": 0}})))
+    search = solver.run(build_problem(config.updated({"refine": {"free_knots": 0}})))
     warm = config.updated({"refine": {"free_knots": 0}, "cost": {"rest_on_arrival": True},
-                           "cem": {"iterations": 2, "frozen_knots": 16, "init_std": config.refine.init_std}})
-    recipe = solver.run(replace(solver.build_problem(warm), initial_mean=search.best.knots))
+                           "optimizer": {"iterations": 2, "frozen_knots": 16, "init_std": config.refine.init_std}})
+    recipe = solver.run(replace(build_problem(warm), initial_mean=search.best.knots))
     np.testing.assert_array_equal(both.best.knots, recipe.best.knots)
     np.testing.assert_array_equal(both.best.qpos, recipe.best.qpos)
     assert both.best.cost == recipe.best.cost and both.phases[0]["best_cost"] == search.best.cost
     assert [row["best_cost"] for row in both.history[2:]] == [row["best_cost"] for row in recipe.history]
-    assert not np.array_equal(problem.reference.path, solver.refinement(problem, search.best.knots).reference.path)
+    assert not np.array_equal(problem.reference.path, refinement(problem, search.best.knots).reference.path)
     with pytest.raises(ConfigError, match="refine.cost: contact: Input should be a valid number"):
         config.updated({"refine": {"cost": {"contact": "high"}}})
     with pytest.raises(ConfigError, match="cost.rest_on_arrival: every foot .* from step 0"):
-        solver.build_problem(tasks.get_task("trot").default_config().updated(
+        build_problem(get_task("trot").default_config().updated(
             {"refine": {"free_knots": 2, "cost": {"rest_on_arrival": True}}}))
 
 
 def test_an_interrupt_before_a_refinement_with_its_own_cost_scores_keeps_the_search():
-    config = tasks.get_task("gap").default_config().updated({
-        "cem": {"samples": 8, "iterations": 2}, "threads": 1, "refine": {"samples": 8, "iterations": 2}})
-    problem = solver.build_problem(config)
+    config = get_task("gap").default_config().updated({
+        "optimizer": {"samples": 8, "iterations": 2}, "threads": 1, "refine": {"samples": 8, "iterations": 2}})
+    problem = build_problem(config)
     backend = create_backend("cpu", problem.compiled, problem.stance, config.horizon, 1)
     rollout, calls = backend.rollout, []
 
@@ -314,41 +326,41 @@ def test_an_interrupt_before_a_refinement_with_its_own_cost_scores_keeps_the_sea
     backend.rollout = ctrl_c_in_the_refinements_first_rollout
     result = solver.run(problem, backend)
     backend.close()
-    search = solver.run(solver.build_problem(config.updated({"refine": {"free_knots": 0}})))
+    search = solver.run(build_problem(config.updated({"refine": {"free_knots": 0}})))
     assert result.interrupted and result.best.cost == search.best.cost
     np.testing.assert_array_equal(result.best.knots, search.best.knots)
     assert result.phases[1] == {"samples": 8, "iterations": 0, "best_cost": None, "contact_errors": None}
 
 
 def test_scene_params_are_checked():
-    assert gap.gap_scene(gap_length=0.5).patch("goal").pos[0] == pytest.approx(0.5 + P["platform_length"] / 2)
+    assert gap_scene(gap_length=0.5).patch("goal").pos[0] == pytest.approx(0.5 + P["platform_length"] / 2)
     with pytest.raises(ConfigError, match="unknown scene_params"):
-        gap.gap_scene(gap=0.5)
+        gap_scene(gap=0.5)
     with pytest.raises(ConfigError, match="wall_angle"):
-        gap.gap_scene(wall_angle=0)
+        gap_scene(wall_angle=0)
     with pytest.raises(ConfigError, match="centre line"):
-        gap.gap_scene(wall_distance=0.03)
+        gap_scene(wall_distance=0.03)
 
 
 def test_metrics_goal_reached_and_floor_contacts():
-    problem = solver.build_problem(tasks.get_task("gap").default_config().updated({"cem": {"samples": 2}}))
+    problem = build_problem(get_task("gap").default_config().updated({"optimizer": {"samples": 2}}))
     T, nu = problem.config.horizon, problem.model.nu
     qpos = np.tile(problem.stance.state[1:1 + problem.model.nq], (T, 1))
     qpos[-1, 0] = P["gap_length"] + 0.3  # base over goal
     touching = np.zeros((T, 4, 5), bool)
-    touching[-10:, :, gap.PATCHES.index("goal")] = True  # all four on goal for the last 0.1 s
-    touching[-15:-10, 0, gap.PATCHES.index("goal")] = True  # FL before that too: outside the window
+    touching[-10:, :, PATCHES.index("goal")] = True  # all four on goal for the last 0.1 s
+    touching[-15:-10, 0, PATCHES.index("goal")] = True  # FL before that too: outside the window
     touching[-4, 2] = False  # RL misses one step of it
     robot_contacts = np.zeros((T, 1), int)
     robot_contacts[10:13, 0] = 2  # two bodies on the floor for three steps
-    best = solver.Best(0.0, np.zeros((problem.config.knots, nu)), np.zeros((T, nu)), qpos,
-                       np.zeros((T, problem.model.nv)), touching, robot_contacts)
-    result = solver.SolveResult(problem, best, [], 1.0, 1.0, 1, False)
-    m = gap.metrics(result)
+    best = Best(0.0, np.zeros((problem.config.knots, nu)), np.zeros((T, nu)), qpos,
+                np.zeros((T, problem.model.nv)), touching, robot_contacts)
+    result = SolveResult(problem, best, [], 1.0, 1.0, 1, False)
+    m = get_task("gap").metrics(result.trajectory(), problem.compiled)
     assert m == {"goal_reached": True, "base_over_goal": True, "feet_on_goal_at_end": True,
                  "goal_contact_end": [1.0, 1.0, 0.9, 1.0], "floor_contacts": 6}
     touching[-1, 3] = False  # RR lifted at the end
-    m = gap.metrics(result)
+    m = get_task("gap").metrics(result.trajectory(), problem.compiled)
     assert not m["goal_reached"] and m["goal_contact_end"] == [1.0, 1.0, 0.9, 0.9]
 
 
@@ -368,7 +380,7 @@ def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
     assert [(p["samples"], p["iterations"]) for p in metrics["phases"]] == [(16, 2), (8, 2)]
     for key in ("goal_reached", "floor_contacts", "mean_contact_error", "patch_contacts"):
         assert key in metrics
-    assert set(metrics["patch_contacts"]) == set(gap.PATCHES)
+    assert set(metrics["patch_contacts"]) == set(PATCHES)
     assert metrics["iterations"] == 4 and 0 <= metrics["mean_contact_error"] <= 1
     config = yaml.safe_load((tmp_path / "config.yaml").read_text())
     assert config["cost"]["rest_on_arrival"] is False and config["refine"]["cost"] == {"rest_on_arrival": True}
@@ -390,7 +402,8 @@ def test_paper_gap_benchmark_refuses_a_bad_plan_file_before_solving(tmp_path):
     script = Path(__file__).parents[1] / "benchmarks" / "paper_gap.py"
     bad = tmp_path / "plan.yaml"
     bad.write_text("horizon: 200\nfeet: 3\n")
-    for plan, message in [(tmp_path / "missing.yaml", "cannot read plan file"), (bad, "'feet' must map each of")]:
+    for plan, message in [(tmp_path / "missing.yaml", "cannot read plan file"),
+                          (bad, "'feet' must map each end-effector of ['FL', 'FR', 'RL', 'RR'] to a list of segments")]:
         run = subprocess.run([sys.executable, str(script), "--plan", str(plan), "--out", str(tmp_path / "out")],
                              capture_output=True, text=True, timeout=120)
         assert run.returncode == 2 and message in run.stderr and "Traceback" not in run.stderr, run.stderr
@@ -413,7 +426,8 @@ def test_paper_gap_benchmark_stopped_by_sigterm_keeps_the_stopped_run_in_its_tab
 
 
 def _paper_gap():
-    spec = importlib.util.spec_from_file_location("paper_gap", Path(__file__).parents[1] / "benchmarks" / "paper_gap.py")
+    script = Path(__file__).parents[1] / "benchmarks" / "paper_gap.py"
+    spec = importlib.util.spec_from_file_location("paper_gap", script)
     paper_gap = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(paper_gap)
     return paper_gap

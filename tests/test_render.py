@@ -18,16 +18,18 @@ import pytest
 from typer.testing import CliRunner
 
 import zoco
-from zoco import render, report, viewer
 from zoco.cli import app
+from zoco.outputs.results import load_result
+from zoco.pictures import gl, report, video, viewer
+from zoco.pictures import replay as replays
 
 HORIZON = 80  # 0.8 s at dt = 0.01
 
 
 def _gl_or_skip() -> None:
     try:
-        render.choose_gl_backend()
-    except render.RenderingUnavailable as err:
+        gl.choose_gl_backend()
+    except gl.RenderingUnavailable as err:
         pytest.skip(f"no offscreen OpenGL here: {err}")
 
 
@@ -60,20 +62,20 @@ def rendered(solved, tmp_path_factory) -> tuple[Path, dict]:
     _gl_or_skip()
     out = tmp_path_factory.mktemp("rendered") / "trot"
     shutil.copytree(solved, out)
-    return out, render.render_result(out, render.RenderOptions(width=320, height=240, fps=25, snapshots=4))
+    return out, video.render_result(out, video.RenderOptions(width=320, height=240, fps=25, snapshots=4))
 
 
 def test_frame_and_snapshot_times():
-    t = render.frame_times(2.0, 30.0)
+    t = replays.frame_times(2.0, 30.0)
     assert len(t) == 61 and t[0] == 0.0 and t[-1] == pytest.approx(2.0)
-    assert len(render.frame_times(0.8, 25.0)) == 21
-    s = render.snapshot_times(2.0, 6)
+    assert len(replays.frame_times(0.8, 25.0)) == 21
+    s = video.snapshot_times(2.0, 6)
     assert s[0] == 0.0 and s[-1] == 2.0 and len(s) == 6
 
 
 def test_motion_interpolates_states_and_contacts(solved):
-    result = render.load_result(solved)
-    motion = render.Motion(result)
+    result = load_result(solved)
+    motion = replays.Motion(result)
     q, dt = result.traj["qpos"], result.dt
     assert result.duration == pytest.approx(HORIZON * dt)
     st = motion.state(10 * dt)
@@ -90,26 +92,26 @@ def test_motion_interpolates_states_and_contacts(solved):
 
 def test_frames_show_robot_and_contact_highlight(solved):
     _gl_or_skip()
-    result = render.load_result(solved)
+    result = load_result(solved)
     realized = result.traj["realized_patch"]
     k = int(np.flatnonzero((realized >= 0).any(1))[0])  # a step with a foot in contact
-    with render.Replay(result, 320, 240) as replay:
+    with replays.Replay(result, 320, 240) as replay:
         frame = replay.frame(k * result.dt)
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert frame.std() > 15
     scn = replay.renderer.scene
     colours = [tuple(np.round(scn.geoms[i].rgba, 3)) for i in range(scn.ngeom)]
-    st = render.Motion(result).state(k * result.dt)
+    st = replays.Motion(result).state(k * result.dt)
 
     def count(rgba):
         return colours.count(tuple(np.round(np.float32(rgba), 3)))
 
-    assert count(render.CONTACT_RGBA) == (st.realized >= 0).sum() > 0
-    assert count(render.AIR_RGBA) == (st.realized < 0).sum()
+    assert count(replays.CONTACT_RGBA) == (st.realized >= 0).sum() > 0
+    assert count(replays.AIR_RGBA) == (st.realized < 0).sum()
     planned = st.planned >= 0
-    assert count(render.PLAN_MET_RGBA) == (planned & (st.realized == st.planned)).sum()
-    assert count(render.PLAN_MISSED_RGBA) == (planned & (st.realized != st.planned)).sum()
-    background = (np.abs(frame.astype(int) - render.BACKGROUND).sum(-1) == 0).mean()
+    assert count(replays.PLAN_MET_RGBA) == (planned & (st.realized == st.planned)).sum()
+    assert count(replays.PLAN_MISSED_RGBA) == (planned & (st.realized != st.planned)).sum()
+    background = (np.abs(frame.astype(int) - gl.BACKGROUND).sum(-1) == 0).mean()
     assert background < 0.5, "the floor should fill most of the frame"
 
 
@@ -128,7 +130,7 @@ def test_video_frames_size_and_content(rendered):
     import imageio.v2 as imageio
 
     out, summary = rendered
-    expected = len(render.frame_times(HORIZON * 0.01, 25))
+    expected = len(replays.frame_times(HORIZON * 0.01, 25))
     assert summary["video"]["frames"] == expected
     assert summary["video"]["render_ms_per_frame"] > 0
     reader = imageio.get_reader(out / "video.mp4", format="FFMPEG")
@@ -151,7 +153,7 @@ def test_without_video_extra_pngs_still_written(solved, tmp_path, monkeypatch):
     shutil.copytree(solved, out)
     monkeypatch.setitem(sys.modules, "imageio", None)
     monkeypatch.setitem(sys.modules, "imageio.v2", None)
-    summary = render.render_result(out, render.RenderOptions(width=160, height=120, snapshots=2))
+    summary = video.render_result(out, video.RenderOptions(width=160, height=120, snapshots=2))
     assert "zoco[video]" in summary["video_skipped"]
     assert not (out / "video.mp4").exists()
     assert (out / "snapshots.png").is_file() and (out / "convergence.png").is_file()
@@ -164,18 +166,18 @@ def test_gl_backend_choice_and_failure_message(monkeypatch):
         tried.append(backend)
         return "cannot open display"
 
-    monkeypatch.setattr(render, "_chosen_backend", None)
-    monkeypatch.setattr(render, "_probe_backend", fail)
+    monkeypatch.setattr(gl, "_chosen_backend", None)
+    monkeypatch.setattr(gl, "_probe_backend", fail)
     monkeypatch.delenv("MUJOCO_GL", raising=False)
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    with pytest.raises(render.RenderingUnavailable, match="libosmesa6") as err:
-        render.choose_gl_backend()
+    with pytest.raises(gl.RenderingUnavailable, match="libosmesa6") as err:
+        gl.choose_gl_backend()
     assert tried == ["egl", "osmesa"] and "libegl1" in str(err.value)
     tried.clear()
     monkeypatch.setenv("MUJOCO_GL", "osmesa")
-    monkeypatch.setattr(render, "_probe_backend", lambda b: tried.append(b))
-    assert render.choose_gl_backend() == "osmesa" and tried == ["osmesa"]
+    monkeypatch.setattr(gl, "_probe_backend", lambda b: tried.append(b))
+    assert gl.choose_gl_backend() == "osmesa" and tried == ["osmesa"]
 
 
 def _references(page: str) -> list[str]:
@@ -216,8 +218,8 @@ def test_report_without_renders_says_what_is_missing(solved, tmp_path):
 
 def test_viewer_server_is_local_and_serves_frames(solved):
     _gl_or_skip()
-    frames = viewer.render_frames(solved, render.RenderOptions(width=160, height=120, fps=10))
-    n = len(render.frame_times(HORIZON * 0.01, 10))
+    frames = viewer.render_frames(solved, video.RenderOptions(width=160, height=120, fps=10))
+    n = len(replays.frame_times(HORIZON * 0.01, 10))
     assert len(frames.jpegs) == n and len(frames.meta["planned"]) == n
     server = viewer.ReplayServer(frames, port=0)
     try:
@@ -282,7 +284,7 @@ def _console(proc: subprocess.CompletedProcess) -> list[str]:
 @pytest.mark.skipif(_chromium() is None, reason="Chromium is not installed (Debian: apt-get install chromium)")
 def test_browser_replay_renders_robot(solved, tmp_path):
     _gl_or_skip()
-    frames = viewer.render_frames(solved, render.RenderOptions(width=320, height=240, fps=10))
+    frames = viewer.render_frames(solved, video.RenderOptions(width=320, height=240, fps=10))
     server = viewer.ReplayServer(frames, port=0)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
@@ -314,9 +316,10 @@ def test_browser_report_opens_from_file(rendered, tmp_path):
 def test_report_settings_name_the_cost_options_and_the_refinement():
     config = zoco.get_task("gap").default_config().updated({"cost": {"rest_on_arrival": True},
                                                             "refine": {"free_knots": 6, "cost": {"position": 5.0}}})
-    table = report._config_table(config.model_dump(mode="json"), {})
+    table = report._config_table(config, {})
     for label, value in (("cost norm", "l2"), ("base position weight", "20"), ("rest on arrival", "True"),
-                         ("refinement", "last 6 knots, N=256 K=100, init std 0.15, rest_on_arrival True, position 5.0")):
+                         ("refinement",
+                          "last 6 knots, N=256 K=100, init std 0.15, rest_on_arrival True, position 5.0")):
         assert f"<tr><th>{label}</th><td>{value}</td></tr>" in table
-    plain = report._config_table(zoco.get_task("trot").default_config().model_dump(mode="json"), {})
+    plain = report._config_table(zoco.get_task("trot").default_config(), {})
     assert "<tr><th>refinement</th><td>none</td></tr>" in plain

@@ -14,8 +14,9 @@ from typer.testing import CliRunner
 import zoco
 from zoco import solver
 from zoco.cli import app
-from zoco.plan import GAITS
-from zoco.render import load_result
+from zoco.gaits import GAITS
+from zoco.outputs.results import load_result, write_result
+from zoco.robots.go2_constants import FEET
 
 runner = CliRunner()
 OUTPUTS = ("config.yaml", "plan.yaml", "trajectory.npz", "metrics.json", "history.csv", "contacts.png")
@@ -47,7 +48,8 @@ def test_zoco_solve_trot_writes_every_output(trot_run):
     history = (trot_run / "history.csv").read_text().splitlines()
     assert len(history) == 4 and history[0].startswith("iteration,phase,best_cost")
     config = yaml.safe_load((trot_run / "config.yaml").read_text())
-    assert config["seed"] == 7 and config["cem"]["samples"] == 64 and config["gait"]["period"] == 0.5
+    assert config["seed"] == 7 and config["optimizer"] == {**config["optimizer"], "name": "cem", "samples": 64}
+    assert config["gait"]["period"] == 0.5 and config["robot"] == "go2"
 
 
 def test_saved_config_reproduces_the_run_bit_for_bit_on_one_thread(trot_run, tmp_path):
@@ -60,13 +62,13 @@ def test_saved_config_reproduces_the_run_bit_for_bit_on_one_thread(trot_run, tmp
 
 
 def test_sample_blocks_split_the_samples_in_order_among_the_threads():
-    blocks = solver._SampleBlocks(7, 3)
+    blocks = solver.SampleBlocks(7, 3)
     try:
         assert blocks.slices == [slice(0, 2), slice(2, 4), slice(4, 7)]
         assert blocks.map(lambda b: list(range(7))[b]) == [[0, 1], [2, 3], [4, 5, 6]]
     finally:
         blocks.close()
-    assert solver._SampleBlocks(2, 4).slices == [slice(0, 1), slice(1, 2)]  # never an empty block
+    assert solver.SampleBlocks(2, 4).slices == [slice(0, 1), slice(1, 2)]  # never an empty block
 
 
 def test_python_api_matches_the_cli(trot_run):
@@ -76,7 +78,7 @@ def test_python_api_matches_the_cli(trot_run):
 
 def test_interrupt_keeps_the_best_result_so_far(tmp_path):
     config = zoco.get_task("pronk").default_config().updated({"cem": {"samples": 32, "iterations": 50}})
-    problem = solver.build_problem(config)
+    problem = zoco.build_problem(config)
 
     def stop_after_two(record):
         if record["iteration"] == 1:
@@ -84,8 +86,6 @@ def test_interrupt_keeps_the_best_result_so_far(tmp_path):
 
     result = solver.run(problem, on_iteration=stop_after_two)
     assert result.interrupted and result.iterations_done == 2
-    from zoco.outputs import write_result
-
     metrics = write_result(result, tmp_path)
     assert metrics["interrupted"] and (tmp_path / "trajectory.npz").exists()
 
@@ -95,7 +95,7 @@ def test_an_interrupt_in_the_search_skips_the_refinement_and_one_in_the_refineme
                                                               "refine": {"free_knots": 2, "samples": 8}})
     assert config.total_iterations == 2 + 100
     assert config.updated({"refine": {"free_knots": 0}}).total_iterations == 2
-    problem = solver.build_problem(config)
+    problem = zoco.build_problem(config)
 
     def stop_at(iteration):
         def callback(record):
@@ -159,7 +159,7 @@ def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
         assert result.exit_code == 0, result.output
         return json.loads((tmp_path / name / "metrics.json").read_text())["final_cost"]
 
-    problem = solver.build_problem(zoco.get_task("trot").default_config())
+    problem = zoco.build_problem(zoco.get_task("trot").default_config())
     crouched = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (20, 12)) + 0.2
     np.savez(tmp_path / "crouched.npz", knots_normalized=crouched)
     cold = final_cost("cold")
@@ -167,7 +167,7 @@ def test_warm_start_begins_at_the_saved_best_trajectory(tmp_path):
     assert abs(warm - cold) > 0.1 * cold  # started elsewhere than at the stance
     assert final_cost("again", "--warm-start", str(tmp_path / "warm")) == pytest.approx(warm, rel=1e-6)
     assert yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())["warm_start"] == str(tmp_path / "warm")
-    warm_problem = solver.build_problem(problem.config.updated({"warm_start": str(tmp_path / "crouched.npz")}))
+    warm_problem = zoco.build_problem(problem.config.updated({"warm_start": str(tmp_path / "crouched.npz")}))
     np.testing.assert_array_equal(warm_problem.initial_mean, crouched)
     (tmp_path / "crouched.npz").unlink()  # a result stays viewable without the file it started from
     assert load_result(tmp_path / "warm").config.warm_start == str(tmp_path / "crouched.npz")
@@ -177,7 +177,7 @@ def test_saved_config_names_the_plan_beside_it_and_the_warm_start_by_absolute_pa
     """The saved config re-runs from any directory: --warm-start is resolved, the plan is the copy beside it."""
     monkeypatch.chdir(tmp_path)
     Path("config.yaml").write_text("cem: {samples: 2, iterations: 1}\n")
-    GAITS["trot"].plan(200, 0.01).save("plan.yaml")
+    GAITS["trot"].plan(200, 0.01, FEET).save("plan.yaml")
     for name, options in (("first", []), ("second", ["--warm-start", "first", "--plan", "plan.yaml"])):
         result = runner.invoke(app, ["solve", "trot", "-c", "config.yaml", "-o", name, "--quiet", *options])
         assert result.exit_code == 0, result.output
@@ -190,7 +190,7 @@ def test_saved_config_names_the_plan_beside_it_and_the_warm_start_by_absolute_pa
 
 def test_a_moved_result_reruns_bit_for_bit_without_the_plan_file_it_came_from(tmp_path, monkeypatch):
     plan = tmp_path / "my_plan.yaml"
-    GAITS["pronk"].plan(200, 0.01).save(plan)
+    GAITS["pronk"].plan(200, 0.01, FEET).save(plan)
     args = ["-n", "8", "-k", "2", "--seed", "3", "--threads", "1", "--quiet"]
     first = runner.invoke(app, ["solve", "trot", "--plan", str(plan), "-o", str(tmp_path / "run"), *args])
     assert first.exit_code == 0, first.output
@@ -202,14 +202,14 @@ def test_a_moved_result_reruns_bit_for_bit_without_the_plan_file_it_came_from(tm
     before, after = np.load(tmp_path / "moved" / "trajectory.npz"), np.load(tmp_path / "again" / "trajectory.npz")
     for key in ("qpos", "ctrl", "planned_patch", "realized_patch"):
         np.testing.assert_array_equal(before[key], after[key])
-    pronk, trot = (GAITS[g].plan(200, 0.01).patch for g in ("pronk", "trot"))
+    pronk, trot = (GAITS[g].plan(200, 0.01, FEET).patch for g in ("pronk", "trot"))
     np.testing.assert_array_equal(after["planned_patch"], pronk)  # the plan it was given, not the task's gait
     assert (pronk != trot).any()
 
 
 def test_relative_paths_in_a_config_file_are_relative_to_its_folder(tmp_path, monkeypatch):
     (tmp_path / "configs").mkdir()
-    GAITS["pronk"].plan(200, 0.01).save(tmp_path / "configs" / "pronk_plan.yaml")
+    GAITS["pronk"].plan(200, 0.01, FEET).save(tmp_path / "configs" / "pronk_plan.yaml")
     (tmp_path / "configs" / "c.yaml").write_text("plan_file: pronk_plan.yaml\ncem: {samples: 2, iterations: 1}\n")
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(app, ["solve", "trot", "-c", "configs/c.yaml", "-o", "out", "--quiet"])
@@ -224,7 +224,8 @@ def test_relative_paths_in_a_config_file_are_relative_to_its_folder(tmp_path, mo
 def test_frozen_knots_refine_only_the_end_of_a_warm_started_result(trot_run, tmp_path):
     config = tmp_path / "tail.yaml"
     config.write_text("cem: {frozen_knots: 17, init_std: 0.05}\n")
-    result = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16", "-k", "3",
+    result = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16",
+                                 "-k", "3",
                                  "--threads", "1", "--quiet", "-o", str(tmp_path / "tail")])
     assert result.exit_code == 0, result.output
     start = np.load(trot_run / "trajectory.npz")

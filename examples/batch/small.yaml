@@ -6,7 +6,7 @@ task: trot
 base:                      # shorter and cheaper than the task defaults, as in a config file
   horizon: 100
   knots: 10
-  cem: {samples: 64, iterations: 8}
+  optimizer: {samples: 64, iterations: 8}
 grid:                      # every combination is one job
   gait: [trot, pronk, bound]
   v_des: [0.3, 0.5]        # forward speed; [vx, vy, wz] for a full vector

@@ -1,10 +1,14 @@
 """Typed run configuration, loaded from and saved to YAML.
 
-A run is fully described by one `SolveConfig`. `zoco.tasks.default_config(task)` gives the
-task's defaults; a config file may set any subset of fields on top of them; command-line options
-override both. The resolved config is saved as ``config.yaml`` in every result directory, naming
-the ``plan.yaml`` saved beside it, and ``zoco solve TASK --config that/config.yaml`` reproduces the
-run from any directory.
+A run is fully described by one `SolveConfig`. A task's `default_config()` gives its defaults; a
+config file may set any subset of fields on top of them; command-line options override both. The
+resolved config is saved as ``config.yaml`` in every result directory, naming the ``plan.yaml``
+saved beside it, and ``zoco solve TASK --config that/config.yaml`` reproduces the run from any
+directory.
+
+The optimizer's settings are the ``optimizer:`` section, validated by the named optimizer's own
+settings class (`zoco.optimizers`); a ``cem:`` section, as zoco 0.1 wrote it, is read as the
+settings of the ``cem`` optimizer.
 """
 
 from __future__ import annotations
@@ -13,22 +17,24 @@ from pathlib import Path
 from typing import Any, Literal, Optional
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, SerializeAsAny, ValidationError, field_validator, model_validator
 
+from zoco.errors import ConfigError
 from zoco.files import read_data_file
+from zoco.optimizers.base import OptimizerConfig
+from zoco.optimizers.registry import DEFAULT as DEFAULT_OPTIMIZER
+from zoco.optimizers.registry import get_optimizer
+from zoco.robots.registry import get_robot
+from zoco.rollout.registry import available_backends
+from zoco.settings import ModelConfig, Strict, problems
 
 Vec3 = tuple[float, float, float]
 
-
-class ConfigError(ValueError):
-    """A malformed or invalid config file or value; the message names the field."""
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+DEFAULT_ROBOT = "go2"
+"""The robot of a config that names none: the Go2, zoco 0.1's only robot."""
 
 
-class CostConfig(_Strict):
+class CostConfig(Strict):
     """Weights of the paper's Table II (see `zoco.cost` for the exact terms)."""
 
     height: float = 5.0
@@ -53,30 +59,13 @@ class CostConfig(_Strict):
                                            "to its reference, or the l2 distance itself")
 
 
-class CEMConfig(_Strict):
-    """Cross-entropy method settings (Table I defaults; see `zoco.cem` for the update rule)."""
-
-    samples: int = Field(1024, ge=2)
-    iterations: int = Field(200, ge=1)
-    elite_fraction: float = Field(0.05, gt=0, le=1)
-    beta_mean: float = Field(0.99, ge=0, le=1)
-    beta_cov: float = Field(0.3, ge=0, le=1)
-    init_std: float = Field(0.15, gt=0, description="initial std of the normalized knots")
-    min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
-    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
-    frozen_knots: int = Field(0, ge=0, description="the first this many knots of every actuator keep CEM's "
-                              "initial mean (std 0): with warm_start, only the end of a result is searched (the "
-                              "spline is global: the controls between frozen knots change too, less the further "
-                              "back)")
-
-
-class RefineConfig(_Strict):
-    """A second CEM phase after the search, over the end of its best trajectory only (not in the paper).
+class RefineConfig(Strict):
+    """A second optimizer phase after the search, over the end of its best trajectory only (not in the paper).
 
     It starts from the search's best knots and searches the last `free_knots` knots of every
     actuator with its own samples, iterations, spread and, optionally, changes to the cost: the
-    same as a run warm-started from the search's result with ``cem: {frozen_knots: knots -
-    free_knots}`` and these settings, at the same seed (see `zoco.solver.refinement`).
+    same as a run warm-started from the search's result with ``optimizer: {frozen_knots: knots -
+    free_knots}`` and these settings, at the same seed (see `zoco.problem.refinement`).
     """
 
     free_knots: int = Field(0, ge=0, description="knots at the end of every actuator the second phase searches; "
@@ -84,7 +73,7 @@ class RefineConfig(_Strict):
     samples: int = Field(256, ge=2)
     iterations: int = Field(100, ge=1)
     init_std: float = Field(0.15, gt=0, description="initial std of the free normalized knots (the search's "
-                            "default; 0.05 was measured worse on the gap, README)")
+                            "default; 0.05 was measured worse on the gap, docs/gap.md)")
     cost: dict[str, Any] = Field(default_factory=dict, description="changes to `cost` (CostConfig fields) for "
                                  "this phase, e.g. {rest_on_arrival: true}; empty: the search's cost")
 
@@ -97,38 +86,27 @@ class RefineConfig(_Strict):
                 f"{changes}")
 
 
-class ModelConfig(_Strict):
-    """Robot model and simulator choices (measured; see README)."""
-
-    collision: Literal["feet_base", "feet_base_calves", "full"] = "feet_base"
-    foot_condim: Literal[1, 3, 4, 6] = 3
-    foot_friction: float = Field(0.8, gt=0)
-    timestep: float = Field(0.01, gt=0)
-    integrator: Literal["euler", "implicitfast", "rk4"] = "implicitfast"
-    cone: Literal["pyramidal", "elliptic"] = "pyramidal"
-    solver_iterations: int = Field(20, ge=1)
-    ls_iterations: int = Field(10, ge=1)
-
-
-class GaitConfig(_Strict):
-    """A periodic gait (see `zoco.plan.Gait`)."""
+class GaitConfig(Strict):
+    """A periodic gait (see `zoco.gaits.Gait`): one phase offset per end-effector of the robot."""
 
     period: float = Field(gt=0)
     duty: float = Field(gt=0, le=1)
-    offsets: tuple[float, float, float, float]
+    offsets: tuple[float, ...] = Field(min_length=1, description="phase offset of each end-effector, in cycles, "
+                                       "in the robot's order")
     stance_start: float = Field(0.0, ge=0)
     stance_end: float = Field(0.0, ge=0)
 
     @classmethod
-    def of(cls, gait: Any) -> "GaitConfig":
-        """The config of a `zoco.plan.Gait` (e.g. a preset of `zoco.plan.GAITS`)."""
+    def of(cls, gait: Any) -> GaitConfig:
+        """The config of a `zoco.gaits.Gait` (e.g. a preset of `zoco.gaits.GAITS`)."""
         return cls(**{name: getattr(gait, name) for name in cls.model_fields})
 
 
-class SolveConfig(_Strict):
+class SolveConfig(Strict):
     """Everything one solve needs."""
 
     task: str
+    robot: str = Field(DEFAULT_ROBOT, description="robot name (see `zoco robots`)")
     horizon: int = Field(200, ge=2, description="T, number of control steps")
     knots: int = Field(20, ge=2, description="s, spline knots per actuator")
     seed: int = 0
@@ -139,25 +117,53 @@ class SolveConfig(_Strict):
     plan_file: Optional[str] = Field(None, description="contact plan file (relative: to the config file's folder); "
                                      "overrides the gait")
     warm_start: Optional[str] = Field(None, description="result directory (or its trajectory.npz) whose best "
-                                      "knots are CEM's initial mean; None: the stance's servo targets")
+                                      "knots are the optimizer's initial mean; None: the stance's servo targets")
     scene_params: dict[str, float] = Field(default_factory=dict)
-    cem: CEMConfig = Field(default_factory=CEMConfig)
+    optimizer: SerializeAsAny[OptimizerConfig] = Field(default_factory=lambda: get_optimizer(DEFAULT_OPTIMIZER)
+                                                       .config_class(), description="the optimizer and its settings")
     refine: RefineConfig = Field(default_factory=RefineConfig)
     cost: CostConfig = Field(default_factory=CostConfig)
     model: ModelConfig = Field(default_factory=ModelConfig)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _cem_section(cls, data: Any) -> Any:
+        """A ``cem:`` section (zoco 0.1) holds the settings of the cem optimizer."""
+        if not (isinstance(data, dict) and "cem" in data):
+            return data
+        data = dict(data)
+        legacy, current = data.pop("cem"), data.get("optimizer", {"name": "cem"})
+        if isinstance(current, OptimizerConfig):
+            current = current.model_dump(mode="json")
+        if not isinstance(legacy, dict) or not isinstance(current, dict):
+            raise ValueError("cem: expected a mapping of the cem optimizer's settings")
+        if current.get("name", DEFAULT_OPTIMIZER) != "cem":
+            raise ValueError(f"cem: holds settings of the cem optimizer, but optimizer.name is {current['name']!r}")
+        data["optimizer"] = {**current, **legacy}
+        return data
+
+    @field_validator("optimizer", mode="before")
+    @classmethod
+    def _optimizer_settings(cls, value: Any) -> Any:
+        """Settings mappings are validated by the named optimizer's own settings class."""
+        if isinstance(value, dict):
+            return get_optimizer(value.get("name", DEFAULT_OPTIMIZER)).config_class.model_validate(value)
+        return value
+
     @field_validator("backend")
     @classmethod
     def _known_backend(cls, value: str) -> str:
-        if value not in ("cpu", "mjx", "warp", "auto"):
-            raise ValueError(f"unknown backend {value!r}; choose cpu, mjx, warp or auto")
+        choices = [*available_backends(), "auto"]
+        if value not in choices:
+            raise ValueError(f"unknown backend {value!r}; choose {', '.join(choices[:-1])} or auto")
         return value
 
     @model_validator(mode="after")
-    def _some_knots_free(self) -> "SolveConfig":
-        if self.cem.frozen_knots >= self.knots:
-            raise ValueError(f"cem.frozen_knots ({self.cem.frozen_knots}) must be below knots ({self.knots}): "
-                             "nothing would be left to search")
+    def _consistent(self) -> SolveConfig:
+        get_robot(self.robot).check_collision_set(self.model.collision)
+        if self.optimizer.frozen_knots >= self.knots:
+            raise ValueError(f"optimizer.frozen_knots ({self.optimizer.frozen_knots}) must be below knots "
+                             f"({self.knots}): nothing would be left to search")
         if self.refine.free_knots > self.knots:
             raise ValueError(f"refine.free_knots ({self.refine.free_knots}) must be at most knots ({self.knots})")
         self.refine_cost()  # a bad refine.cost fails on loading, not after the search
@@ -168,19 +174,33 @@ class SolveConfig(_Strict):
         try:
             return CostConfig.model_validate({**self.cost.model_dump(), **self.refine.cost})
         except ValidationError as err:
-            raise ValueError(f"refine.cost: {_problems(err)}") from None
+            raise ValueError(f"refine.cost: {problems(err)}") from None
 
     @property
     def total_iterations(self) -> int:
         """The search's K plus the refinement's, if there is one."""
-        return self.cem.iterations + (self.refine.iterations if self.refine.free_knots else 0)
+        return self.optimizer.iterations + (self.refine.iterations if self.refine.free_knots else 0)
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False))
 
-    def updated(self, changes: dict[str, Any]) -> "SolveConfig":
-        """A copy with `changes` (a nested mapping, as in a config file) applied and validated."""
-        return _validate(_deep_merge(self.model_dump(mode="json"), changes), "config")
+    def updated(self, changes: dict[str, Any]) -> SolveConfig:
+        """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
+        change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
+        drops the previous optimizer's own."""
+        data = self.model_dump(mode="json")
+        new = changes.get("optimizer")
+        if isinstance(new, dict) and "name" in new:
+            data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
+        return validate(_deep_merge(data, changes), "config")
+
+
+def switched_optimizer(section: dict[str, Any], name: Any) -> dict[str, Any]:
+    """An ``optimizer:`` section switched to optimizer `name`: the settings every optimizer has
+    (budget, spread, frozen knots) kept, the previous optimizer's own dropped."""
+    if section.get("name") == name:
+        return section
+    return {**{k: v for k, v in section.items() if k in OptimizerConfig.model_fields}, "name": name}
 
 
 def _deep_merge(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
@@ -193,17 +213,14 @@ def _deep_merge(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]
     return merged
 
 
-def _validate(data: Any, source: str) -> SolveConfig:
+def validate(data: Any, source: str) -> SolveConfig:
+    """`data` as a `SolveConfig`; ConfigError naming `source` and each field at fault (as the user
+    wrote it: ``cem.samples`` for a zoco 0.1 ``cem:`` section)."""
     try:
         return SolveConfig.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(f"{source}: {_problems(err)}") from None
-
-
-def _problems(err: ValidationError) -> str:
-    """Each error as 'field.path: message'; a whole-config check's message names its fields itself."""
-    return "; ".join(str(e["ctx"]["error"]) if not e["loc"] and e["type"] == "value_error"
-                     else f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())
+        legacy = isinstance(data, dict) and "cem" in data
+        raise ConfigError(f"{source}: {problems(err, {'optimizer': 'cem'} if legacy else None)}") from None
 
 
 PATH_FIELDS = ("plan_file", "warm_start")

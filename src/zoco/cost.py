@@ -41,6 +41,7 @@ import numpy as np
 
 from zoco.config import CostConfig
 from zoco.plan import ContactPlan
+from zoco.robots.base import BASE_ANG_VEL, BASE_LIN_VEL, BASE_POS, BASE_QUAT, JOINT_QPOS, JOINT_QVEL
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ class CostBreakdown:
     mismatch: np.ndarray
 
     @classmethod
-    def concatenate(cls, parts: list["CostBreakdown"]) -> "CostBreakdown":
+    def concatenate(cls, parts: list[CostBreakdown]) -> CostBreakdown:
         """The breakdowns of consecutive blocks of samples as one."""
         if len(parts) == 1:
             return parts[0]
@@ -154,7 +155,7 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     """Cost of every sample.
 
     Args:
-        qpos: `(N, T, nq)` states x_1..x_T (free joint first: position, quaternion; then joints).
+        qpos: `(N, T, nq)` states x_1..x_T (the base's free joint first: position, quaternion; then joints).
         qvel: `(N, T, nv)`.
         ctrl: `(N, T, nu)` controls u_0..u_{T-1}.
         touching: `(N, T, n_ee, n_patches)` bool.
@@ -166,8 +167,8 @@ def evaluate(qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, touching: np.
     """
     w = weights
     run = w.running_scale
-    pos, quat, joints = qpos[..., 0:3], qpos[..., 3:7], qpos[..., 7:]
-    lin_vel, ang_vel, joint_vel = qvel[..., 0:3], qvel[..., 3:6], qvel[..., 6:]
+    pos, quat, joints = qpos[..., BASE_POS], qpos[..., BASE_QUAT], qpos[..., JOINT_QPOS]
+    lin_vel, ang_vel, joint_vel = qvel[..., BASE_LIN_VEL], qvel[..., BASE_ANG_VEL], qvel[..., JOINT_QVEL]
     tilt = orientation_error(quat)
     n = qpos.shape[0]
     terms = np.empty((n, len(TERMS)))

@@ -2,26 +2,25 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from zoco import tasks
-
-if TYPE_CHECKING:
-    from zoco.solver import SolveResult
+from zoco.result import SolveResult
+from zoco.robots.base import BASE_POS
 
 
-def summarize(result: "SolveResult") -> dict[str, Any]:
+def summarize(result: SolveResult) -> dict[str, Any]:
     """Summary numbers of a solve (written to metrics.json), plus the task's own outcome numbers."""
     p, b = result.problem, result.best
     traj = result.trajectory()
     n_ee = p.plan.patch.shape[1]
-    start, end = traj["qpos"][0, :3], traj["qpos"][-1, :3]
+    start, end = traj["qpos"][0, BASE_POS], traj["qpos"][-1, BASE_POS]
     realized = traj["realized_patch"]
     names = p.compiled.patch_names
     summary = {
         "task": p.config.task,
+        "robot": p.config.robot,
         "mean_contact_error": b.contact_errors / (p.config.horizon * n_ee),
         "contact_errors": b.contact_errors,
         "distance_m": float(np.linalg.norm(end[:2] - start[:2])),
@@ -32,7 +31,8 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "cost_terms": b.terms,
         "best_iteration": b.iteration,
         "iterations": result.iterations_done,
-        "samples": p.config.cem.samples,
+        "optimizer": p.config.optimizer.name,
+        "samples": p.config.optimizer.samples,
         "interrupted": result.interrupted,
         "backend": result.backend,
         "wall_time_s": result.wall_time_s,
@@ -44,7 +44,5 @@ def summarize(result: "SolveResult") -> dict[str, Any]:
         "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},
         "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
     }
-    task_metrics = tasks.get_task(p.config.task).metrics
-    if task_metrics is not None:
-        summary.update(task_metrics(result))
+    summary.update(p.task.metrics(traj, p.compiled))
     return summary

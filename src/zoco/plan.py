@@ -1,11 +1,11 @@
-"""Contact plans (the paper's Eq. (2)) and gaits.
+"""Contact plans (the paper's Eq. (2)).
 
-A `ContactPlan` holds, for every step t < T and every end-effector i (``FL, FR, RL, RR``), the
-contact status c[t, i] and, where c[t, i] = 1, the patch p[t, i]. Internally it is one integer
-array `patch (T, n_ee)`: the patch index, or -1 for a swing foot.
+A `ContactPlan` holds, for every step t < T and every end-effector i of the robot (the Go2's
+``FL, FR, RL, RR``), the contact status c[t, i] and, where c[t, i] = 1, the patch p[t, i].
+Internally it is one integer array `patch (T, n_ee)`: the patch index, or -1 for a swing.
 
-Plan files are YAML (or JSON), one list of segments per foot, each segment a half-open step
-range ``[start, stop)``::
+Plan files are YAML (or JSON), one list of segments per end-effector, each segment a half-open
+step range ``[start, stop)``::
 
     horizon: 200
     dt: 0.01
@@ -17,28 +17,25 @@ range ``[start, stop)``::
         ...
 
 A segment with ``patch`` is a contact (``contact: true`` may be written, or left out); a swing
-segment has ``contact: false`` and no patch. Segments of a foot must cover ``[0, horizon)``
-without gaps or overlaps.
+segment has ``contact: false`` and no patch. Segments of an end-effector must cover
+``[0, horizon)`` without gaps or overlaps. ``feet`` names every end-effector of the robot.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import yaml
 
+from zoco.errors import PlanError
 from zoco.files import read_data_file
-from zoco.robot import FEET
 
 NO_CONTACT = -1
-
-
-class PlanError(ValueError):
-    """An invalid contact plan or plan file; the message says what and where."""
 
 
 def segments(values: np.ndarray) -> list[tuple[int, int, int]]:
@@ -52,30 +49,35 @@ def segments(values: np.ndarray) -> list[tuple[int, int, int]]:
 
 @dataclass(frozen=True)
 class ContactPlan:
-    """Contact status and patch per step and foot.
+    """Contact status and patch per step and end-effector.
 
     Attributes:
         patch: `(T, n_ee)` int, patch index into `patch_names`, or `NO_CONTACT` (-1) for swing.
         patch_names: names of the patches the indices refer to.
         dt: duration of one step (s).
+        end_effectors: the end-effector of each column (the robot's labels, in its order).
     """
 
     patch: np.ndarray
     patch_names: tuple[str, ...]
     dt: float = 0.01
+    end_effectors: tuple[str, ...] = field(kw_only=True)
 
     def __post_init__(self) -> None:
         patch = np.asarray(self.patch)
-        if patch.ndim != 2 or patch.shape[1] != len(FEET):
-            raise PlanError(f"plan array must have shape (T, {len(FEET)}), got {patch.shape}")
+        n_ee = len(self.end_effectors)
+        if patch.ndim != 2 or patch.shape[1] != n_ee:
+            raise PlanError(f"plan array must have shape (T, {n_ee}) for end-effectors {list(self.end_effectors)}, "
+                            f"got {patch.shape}")
         if not np.issubdtype(patch.dtype, np.integer):
             raise PlanError("plan array must hold integer patch indices")
         bad = (patch < NO_CONTACT) | (patch >= len(self.patch_names))
         if bad.any():
             t, i = np.argwhere(bad)[0]
-            raise PlanError(f"step {t}, foot {FEET[i]}: patch index {patch[t, i]} is not one of "
+            raise PlanError(f"step {t}, foot {self.end_effectors[i]}: patch index {patch[t, i]} is not one of "
                             f"{len(self.patch_names)} patches {list(self.patch_names)}")
         object.__setattr__(self, "patch", patch.astype(np.int64))
+        object.__setattr__(self, "end_effectors", tuple(self.end_effectors))
 
     @property
     def horizon(self) -> int:
@@ -87,9 +89,10 @@ class ContactPlan:
         return self.patch >= 0
 
     def arrival(self) -> int:
-        """The step from which every foot has reached the patch it ends on: per foot, the first
-        step on its last contact's patch after its last contact with any other patch; the latest
-        over the feet (feet that never touch are left out). 0 for a plan on one patch."""
+        """The step from which every end-effector has reached the patch it ends on: per
+        end-effector, the first step on its last contact's patch after its last contact with any
+        other patch; the latest over them (those that never touch are left out). 0 for a plan on
+        one patch."""
         steps = []
         for patches in self.patch.T:
             touched = np.flatnonzero(patches >= 0)
@@ -110,16 +113,16 @@ class ContactPlan:
         if horizon is not None and self.horizon != horizon:
             raise PlanError(f"plan has {self.horizon} steps but the solver horizon is {horizon}")
 
-    def reindexed(self, patch_names: Sequence[str]) -> "ContactPlan":
+    def reindexed(self, patch_names: Sequence[str]) -> ContactPlan:
         """The same plan with indices into `patch_names` (the scene's patch order)."""
         self.validate_against(patch_names)
         lookup = np.array([list(patch_names).index(n) for n in self.patch_names] + [NO_CONTACT])
-        return ContactPlan(lookup[self.patch], tuple(patch_names), self.dt)
+        return ContactPlan(lookup[self.patch], tuple(patch_names), self.dt, end_effectors=self.end_effectors)
 
     # ---- files -------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         feet: dict[str, list[dict[str, Any]]] = {}
-        for i, foot in enumerate(FEET):
+        for i, foot in enumerate(self.end_effectors):
             feet[foot] = [
                 {"start": a, "stop": b, "patch": self.patch_names[value]} if value >= 0
                 else {"start": a, "stop": b, "contact": False}
@@ -136,7 +139,9 @@ class ContactPlan:
             path.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "plan") -> "ContactPlan":
+    def from_dict(cls, data: Any, source: str = "plan", end_effectors: Sequence[str] | None = None) -> ContactPlan:
+        """The plan of a plan-file mapping; with `end_effectors` (a robot's labels), ``feet`` must
+        name exactly those and the columns follow their order, else the file's order."""
         if not isinstance(data, dict):
             raise PlanError(f"{source}: expected a mapping with keys horizon, patches, feet")
         missing = [k for k in ("horizon", "feet") if k not in data]
@@ -152,106 +157,66 @@ class ContactPlan:
         if not isinstance(dt, (int, float)) or dt <= 0:
             raise PlanError(f"{source}: dt must be a positive number, got {dt!r}")
         feet = data["feet"]
-        if not isinstance(feet, dict):
-            raise PlanError(f"{source}: 'feet' must map each of {list(FEET)} to a list of segments")
-        unknown_feet = sorted(set(feet) - set(FEET))
-        missing_feet = [f for f in FEET if f not in feet]
+        names = tuple(end_effectors) if end_effectors is not None else tuple(feet) if isinstance(feet, dict) else ()
+        if not isinstance(feet, dict) or not feet:
+            raise PlanError(f"{source}: 'feet' must map each end-effector{f' of {list(names)}' if names else ''} "
+                            "to a list of segments")
+        unknown_feet = sorted(set(feet) - set(names))
+        missing_feet = [f for f in names if f not in feet]
         if unknown_feet or missing_feet:
-            raise PlanError(f"{source}: feet must be exactly {list(FEET)}; "
+            raise PlanError(f"{source}: feet must be exactly {list(names)}; "
                             f"unknown {unknown_feet}, missing {missing_feet}")
         declared = data.get("patches")
         patch_names: list[str] = list(declared) if declared is not None else []
-        patch = np.full((horizon, len(FEET)), NO_CONTACT, dtype=np.int64)
-        for i, foot in enumerate(FEET):
-            covered = np.zeros(horizon, dtype=bool)
-            segments = feet[foot]
-            if not isinstance(segments, list):
-                raise PlanError(f"{source}: foot {foot}: expected a list of segments")
-            for k, seg in enumerate(segments):
-                where = f"{source}: foot {foot}, segment {k}"
-                if not isinstance(seg, dict):
-                    raise PlanError(f"{where}: expected a mapping with start, stop and patch or contact")
-                extra = sorted(set(seg) - {"start", "stop", "patch", "contact"})
-                if extra:
-                    raise PlanError(f"{where}: unknown key(s) {extra}")
-                start, stop = seg.get("start"), seg.get("stop")
-                if not (isinstance(start, int) and isinstance(stop, int)):
-                    raise PlanError(f"{where}: start and stop must be integers")
-                if not 0 <= start < stop <= horizon:
-                    raise PlanError(f"{where}: range [{start}, {stop}) must satisfy 0 <= start < stop <= "
-                                    f"horizon ({horizon})")
-                contact = seg.get("contact", "patch" in seg)
-                if not isinstance(contact, bool):
-                    raise PlanError(f"{where}: contact must be true or false")
-                name = seg.get("patch")
-                if contact and name is None:
-                    raise PlanError(f"{where}: a contact segment needs a patch")
-                if not contact and name is not None:
-                    raise PlanError(f"{where}: patch {name!r} given on a swing (contact: false) segment")
-                if covered[start:stop].any():
-                    overlap = start + int(np.argmax(covered[start:stop]))
-                    raise PlanError(f"{where}: overlaps an earlier segment at step {overlap}")
-                covered[start:stop] = True
-                if contact:
-                    if name not in patch_names:
-                        if declared is not None:
-                            raise PlanError(f"{where}: patch {name!r} is not in the plan's patches {patch_names}")
-                        patch_names.append(name)
-                    patch[start:stop, i] = patch_names.index(name)
-            if not covered.all():
-                raise PlanError(f"{source}: foot {foot}: step {int(np.argmin(covered))} is not covered by any segment")
-        return cls(patch, tuple(patch_names), float(dt))
+        patch = np.full((horizon, len(names)), NO_CONTACT, dtype=np.int64)
+        for i, foot in enumerate(names):
+            patch[:, i] = _foot_column(feet[foot], f"{source}: foot {foot}", horizon, patch_names, declared is not None)
+        return cls(patch, tuple(patch_names), float(dt), end_effectors=names)
 
     @classmethod
-    def load(cls, path: str | Path) -> "ContactPlan":
+    def load(cls, path: str | Path, end_effectors: Sequence[str] | None = None) -> ContactPlan:
         data, _ = read_data_file(path, "plan file", PlanError)
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(data, source=str(path), end_effectors=end_effectors)
 
 
-@dataclass(frozen=True)
-class Gait:
-    """A periodic gait: foot i is in stance while ((t - stance_start) / period - offset_i) mod 1 < duty.
-
-    Attributes:
-        period: gait cycle duration (s).
-        duty: fraction of the cycle each foot is in stance.
-        offsets: phase offset of each foot in `FEET` order, in cycles.
-        stance_start: all feet in stance for this long at the start (s).
-        stance_end: all feet in stance for this long at the end (s).
-    """
-
-    period: float
-    duty: float
-    offsets: tuple[float, float, float, float]
-    stance_start: float = 0.0
-    stance_end: float = 0.0
-
-    def __post_init__(self) -> None:
-        if self.period <= 0:
-            raise PlanError(f"gait period must be positive, got {self.period}")
-        if not 0 < self.duty <= 1:
-            raise PlanError(f"gait duty factor must be in (0, 1], got {self.duty}")
-        if len(self.offsets) != len(FEET):
-            raise PlanError(f"gait needs one phase offset per foot {list(FEET)}, got {len(self.offsets)}")
-        if self.stance_start < 0 or self.stance_end < 0:
-            raise PlanError("stance_start and stance_end must be non-negative")
-
-    def plan(self, horizon: int, dt: float, patch: str = "floor") -> ContactPlan:
-        """The contact plan of this gait on one patch, `horizon` steps of `dt`."""
-        t = np.arange(horizon)[:, None] * dt
-        phase = ((t - self.stance_start) / self.period - np.asarray(self.offsets)[None, :]) % 1.0
-        stance = phase < self.duty - 1e-9
-        stance |= t < self.stance_start - 1e-9
-        stance |= t >= horizon * dt - self.stance_end - 1e-9
-        return ContactPlan(np.where(stance, 0, NO_CONTACT), (patch,), dt)
-
-
-GAITS: dict[str, Gait] = {
-    # Diagonal pairs (FL+RR, FR+RL) alternate.
-    "trot": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.5, 0.5, 0.0), stance_start=0.2),
-    # All four feet together.
-    "pronk": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.0, 0.0, 0.0), stance_start=0.2),
-    # Front pair, then rear pair.
-    "bound": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.0, 0.5, 0.5), stance_start=0.2),
-}
-"""Gait presets (period, duty factor and initial stance chosen and measured, see README)."""
+def _foot_column(segment_list: Any, where: str, horizon: int, patch_names: list[str], declared: bool) -> np.ndarray:
+    """One end-effector's `(T,)` patch indices from its segments; patches not yet in `patch_names`
+    are appended unless the file `declared` its patches."""
+    if not isinstance(segment_list, list):
+        raise PlanError(f"{where}: expected a list of segments")
+    column = np.full(horizon, NO_CONTACT, dtype=np.int64)
+    covered = np.zeros(horizon, dtype=bool)
+    for k, seg in enumerate(segment_list):
+        at = f"{where}, segment {k}"
+        if not isinstance(seg, dict):
+            raise PlanError(f"{at}: expected a mapping with start, stop and patch or contact")
+        extra = sorted(set(seg) - {"start", "stop", "patch", "contact"})
+        if extra:
+            raise PlanError(f"{at}: unknown key(s) {extra}")
+        start, stop = seg.get("start"), seg.get("stop")
+        if not (isinstance(start, int) and isinstance(stop, int)):
+            raise PlanError(f"{at}: start and stop must be integers")
+        if not 0 <= start < stop <= horizon:
+            raise PlanError(f"{at}: range [{start}, {stop}) must satisfy 0 <= start < stop <= horizon ({horizon})")
+        contact = seg.get("contact", "patch" in seg)
+        if not isinstance(contact, bool):
+            raise PlanError(f"{at}: contact must be true or false")
+        name = seg.get("patch")
+        if contact and name is None:
+            raise PlanError(f"{at}: a contact segment needs a patch")
+        if contact and not isinstance(name, str):
+            raise PlanError(f"{at}: patch must be a patch's name, got {name!r}")
+        if not contact and name is not None:
+            raise PlanError(f"{at}: patch {name!r} given on a swing (contact: false) segment")
+        if covered[start:stop].any():
+            raise PlanError(f"{at}: overlaps an earlier segment at step {start + int(np.argmax(covered[start:stop]))}")
+        covered[start:stop] = True
+        if contact:
+            if name not in patch_names:
+                if declared:
+                    raise PlanError(f"{at}: patch {name!r} is not in the plan's patches {patch_names}")
+                patch_names.append(name)
+            column[start:stop] = patch_names.index(name)
+    if not covered.all():
+        raise PlanError(f"{where}: step {int(np.argmin(covered))} is not covered by any segment")
+    return column

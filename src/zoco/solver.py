@@ -1,180 +1,31 @@
-"""The solve loop: CEM over spline knots, rolled out by a backend, scored by the cost."""
+"""The solve loop (the paper's Algorithm 1): the optimizer samples knots, a backend rolls them out,
+the cost scores them, the optimizer updates; the best sample ever seen is the result."""
 
 from __future__ import annotations
 
+import functools
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
-from pathlib import Path
-from typing import Any, Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from zoco import cem, cost, robot, scene as scenes, stance as stances, tasks
-from zoco.config import ConfigError, CostConfig, RefineConfig, SolveConfig
-from zoco.plan import ContactPlan
-from zoco.rollout import RolloutBackend, RolloutResult, create_backend
-from zoco.rollout.base import default_threads
-from zoco.robot import RobotOptions
-from zoco.spline import KnotControls
-
-
-@dataclass
-class Problem:
-    """Everything fixed during a solve, built once from a config."""
-
-    config: SolveConfig
-    compiled: scenes.CompiledScene
-    stance: stances.Stance
-    plan: ContactPlan
-    reference: cost.Reference
-    controls: KnotControls
-    initial_mean: np.ndarray | None = None
-    """CEM's initial mean `(s, nu)` of normalized knots; None: the stance's servo targets."""
-
-    @property
-    def model(self):
-        return self.compiled.model
-
-
-def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
-    """Scene, settled stance, contact plan, references and control map for `config`.
-
-    `visual` adds drawing-only link shapes to the model (for rendering); it changes no physics.
-    """
-    task = tasks.get_task(config.task)
-    scene = task.build_scene(config.scene_params)
-    m = config.model
-    compiled = scenes.build(
-        scene,
-        RobotOptions(collision=m.collision, foot_condim=m.foot_condim, foot_friction=m.foot_friction, visual=visual),
-        scenes.PhysicsOptions(timestep=m.timestep, integrator=m.integrator, cone=m.cone,
-                              iterations=m.solver_iterations, ls_iterations=m.ls_iterations),
-    )
-    unknown = sorted(set(config.cost.forbidden_patches) - set(scene.patch_names))
-    if unknown:
-        raise ValueError(f"forbidden_patches {unknown} are not patches of scene {scene.name!r}: "
-                         f"{list(scene.patch_names)}")
-    missing = sorted(set(config.cost.forbidden_patches) - set(scene.robot_contact_patches))
-    if missing:
-        raise ValueError(f"forbidden_patches {missing} need whole-robot contact sensors, which scene "
-                         f"{scene.name!r} only has for {list(scene.robot_contact_patches)}")
-    plan = tasks.contact_plan(config, scene)
-    stance = stances.settle(compiled)
-    reference = tracking_reference(config.cost, config, stance, plan)
-    if config.refine.free_knots and config.refine.cost:
-        tracking_reference(config.refine_cost(), config, stance, plan)  # a refinement that cannot run fails now
-    controls = KnotControls(robot.ctrl_range(), config.knots, config.horizon)
-    initial_mean = None
-    if config.warm_start is not None:
-        initial_mean = warm_start_knots(config.warm_start, (config.knots, compiled.model.nu))
-    return Problem(config, compiled, stance, plan, reference, controls, initial_mean)
-
-
-def tracking_reference(weights: CostConfig, config: SolveConfig, stance: stances.Stance,
-                       plan: ContactPlan) -> cost.Reference:
-    """The references the cost `weights` track for `config` from `stance` under `plan` (with
-    `rest_on_arrival`, the base's desired motion depends on the plan)."""
-    rest_from = None
-    if weights.rest_on_arrival:
-        rest_from = plan.arrival()
-        if rest_from == 0:
-            raise ConfigError("cost.rest_on_arrival: every foot of the plan is on the patch it ends on from "
-                              "step 0 (a plan on one patch), so there is no arrival to rest after")
-    velocity, path = cost.desired_motion(stance.base_pos, np.asarray(config.v_des, dtype=float), config.horizon,
-                                         config.horizon * config.model.timestep, rest_from)
-    return cost.Reference(height=stance.height, joints=stance.joints, ctrl=stance.ctrl, velocity=velocity, path=path)
-
-
-def warm_start_knots(source: str | Path, shape: tuple[int, int]) -> np.ndarray:
-    """The normalized knots `(s, nu)` of the best trajectory in a result directory (or its
-    trajectory.npz), checked against `shape`; ConfigError naming `warm_start` otherwise."""
-    path = Path(source)
-    path = path / "trajectory.npz" if path.is_dir() else path
-    try:
-        with np.load(path) as saved:
-            knots = saved["knots_normalized"]
-    except (OSError, KeyError, ValueError) as err:
-        raise ConfigError(f"warm_start: cannot read the knots of a zoco result from {path} ({err})") from None
-    if knots.shape != shape:
-        raise ConfigError(f"warm_start: {path} holds knots of shape {knots.shape} (knots x actuators); "
-                          f"this config needs {shape}")
-    return knots
-
-
-@dataclass
-class Best:
-    """The lowest-cost sample seen so far."""
-
-    cost: float = np.inf
-    knots: np.ndarray | None = None
-    ctrl: np.ndarray | None = None
-    qpos: np.ndarray | None = None
-    qvel: np.ndarray | None = None
-    touching: np.ndarray | None = None
-    robot_contacts: np.ndarray | None = None
-    terms: dict[str, float] = field(default_factory=dict)
-    contact_errors: int = 0
-    iteration: int = -1
-
-
-@dataclass
-class SolveResult:
-    """A finished (or interrupted) solve."""
-
-    problem: Problem
-    best: Best
-    history: list[dict[str, float]]
-    wall_time_s: float
-    stage_time_s: dict[str, float]
-    iterations_done: int
-    interrupted: bool
-    backend: str = ""
-    """The backend that ran the rollouts, e.g. 'cpu (2 threads)' (the config may say 'auto')."""
-    phases: list[dict[str, Any]] = field(default_factory=list)
-    """Per CEM phase (the search, then the refinement if any): samples, iterations done, best cost
-    and contact errors at its end."""
-    phase_time_s: list[float] = field(default_factory=list)
-    """Wall time of each phase."""
-
-    @property
-    def config(self) -> SolveConfig:
-        return self.problem.config
-
-    @property
-    def rollouts(self) -> int:
-        """Rollouts simulated in all phases."""
-        return sum(phase["samples"] * phase["iterations"] for phase in self.phases)
-
-    def trajectory(self) -> dict[str, np.ndarray]:
-        """Arrays of the best trajectory: qpos/qvel `(T + 1, ·)` including x_0, ctrl `(T, nu)`,
-        knots `(s, nu)` (servo targets) and knots_normalized, touching `(T, n_ee, n_patches)`,
-        realized_patch and planned_patch `(T, n_ee)` (-1: no contact)."""
-        p, b = self.problem, self.best
-        nq, nv = p.model.nq, p.model.nv
-        x0q = p.stance.state[1:1 + nq]
-        x0v = p.stance.state[1 + nq:1 + nq + nv]
-        return {
-            "time": p.model.opt.timestep * np.arange(p.config.horizon + 1),
-            "qpos": np.vstack([x0q, b.qpos]),
-            "qvel": np.vstack([x0v, b.qvel]),
-            "ctrl": b.ctrl,
-            "knots": p.controls.low + (b.knots + 1.0) * p.controls.half_span,
-            "knots_normalized": b.knots,
-            "touching": b.touching,
-            "realized_patch": cost.realized_patch(b.touching),
-            "planned_patch": p.plan.patch,
-            "robot_contacts": b.robot_contacts,
-        }
-
+from zoco import cost
+from zoco.optimizers.registry import get_optimizer
+from zoco.problem import Problem, refinement
+from zoco.result import Best, SolveResult
+from zoco.rollout.base import RolloutBackend, RolloutResult, default_threads
+from zoco.rollout.registry import create_backend
 
 ProgressCallback = Callable[[dict[str, float]], None]
 STAGES = ("sample", "spline", "stepping", "contact_extraction", "cost", "update")
-"""Stages of one CEM iteration timed in `SolveResult.stage_time_s` (stepping: the backend's
-simulation call alone; contact_extraction: the rest of the backend's rollout)."""
+"""Stages of one iteration timed in `SolveResult.stage_time_s` (stepping: the backend's simulation
+call alone; contact_extraction: the rest of the backend's rollout)."""
 
 
-class _SampleBlocks:
+class SampleBlocks:
     """Runs a stage on contiguous blocks of the N samples, one per thread, so that the spline and
     the cost use every core as the rollouts do (numpy releases the GIL in its loops). Samples are
     independent, so the results are bit-identical for any number of blocks."""
@@ -196,24 +47,24 @@ class _SampleBlocks:
 
 def run(problem: Problem, backend: RolloutBackend | None = None,
         on_iteration: ProgressCallback | None = None) -> SolveResult:
-    """Optimize `problem`: CEM over all knots, then, with `refine.free_knots`, a second CEM phase
-    over the end of the best trajectory (`refinement`). History rows number the iterations of both
-    phases in one sequence, with their `phase` (0: the search, 1: the refinement); a refinement
-    with its own cost (`refine.cost`) scores from scratch, so its best cost is under that cost.
-    Ctrl-C stops after the current iteration's rollouts and returns the best result so far (with
-    `interrupted` set; an interrupted first phase skips the second)."""
+    """Optimize `problem`: the optimizer over all knots, then, with `refine.free_knots`, a second
+    phase over the end of the best trajectory (`zoco.problem.refinement`). History rows number the
+    iterations of both phases in one sequence, with their `phase` (0: the search, 1: the
+    refinement); a refinement with its own cost (`refine.cost`) scores from scratch, so its best
+    cost is under that cost. Ctrl-C stops after the current iteration's rollouts and returns the
+    best result so far (with `interrupted` set; an interrupted first phase skips the second)."""
     config = problem.config
     own_backend = backend is None
     if own_backend:
         backend = create_backend(config.backend, problem.compiled, problem.stance, config.horizon, config.threads)
     start = time.perf_counter()
     try:
-        phases = [_cem_phase(problem, backend, 0, Best(), 0, start, on_iteration)]
+        phases = [_phase(problem, backend, 0, Best(), 0, start, on_iteration)]
         if config.refine.free_knots and not phases[0].interrupted:
             first = phases[0]
             carried = Best() if config.refine.cost else first.best  # a cost under other weights is no bar to beat
-            phases.append(_cem_phase(refinement(problem, first.best.knots), backend, 1, carried,
-                                     first.iterations_done, start, on_iteration))
+            phases.append(_phase(refinement(problem, first.best.knots), backend, 1, carried,
+                                 first.iterations_done, start, on_iteration))
     finally:
         if own_backend:
             backend.close()
@@ -227,24 +78,9 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
                        [phase.wall_time_s for phase in phases])
 
 
-def refinement(problem: Problem, knots: np.ndarray) -> Problem:
-    """`problem`'s second phase, started from `knots (s, nu)` (normalized): the same problem with
-    `refine`'s samples, iterations, initial std and cost changes, and every knot but the last
-    `refine.free_knots` frozen. At the same seed it runs exactly as a solve warm-started from a
-    result holding `knots` under that config (``refine.free_knots: 0``) would."""
-    config = problem.config
-    r = config.refine
-    staged = config.updated({"cem": {"samples": r.samples, "iterations": r.iterations, "init_std": r.init_std,
-                                     "frozen_knots": config.knots - r.free_knots},
-                             "cost": config.refine_cost().model_dump(mode="json")}
-                            ).model_copy(update={"refine": RefineConfig()})
-    reference = tracking_reference(staged.cost, staged, problem.stance, problem.plan) if r.cost else problem.reference
-    return replace(problem, config=staged, reference=reference, initial_mean=knots.copy())
-
-
 @dataclass
 class _Phase:
-    """What one CEM phase did."""
+    """What one optimizer phase did."""
 
     samples: int
     best: Best
@@ -261,63 +97,51 @@ class _Phase:
                 "contact_errors": self.best.contact_errors if found else None}
 
 
-def _cem_phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, first_iteration: int,
-               start: float, on_iteration: ProgressCallback | None) -> _Phase:
-    """CEM under `problem.config.cem` from `problem`'s initial mean; `best` is the best sample seen
+def _phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, first_iteration: int,
+           start: float, on_iteration: ProgressCallback | None) -> _Phase:
+    """The optimizer of `problem.config` from `problem`'s start knots; `best` is the best sample seen
     before it, history rows are numbered from `first_iteration` with elapsed time from `start`."""
     config = problem.config
-    c = config.cem
+    settings = config.optimizer
+    optimizer = get_optimizer(settings.name)(settings)
     rng = np.random.default_rng(config.seed)
-    blocks = _SampleBlocks(c.samples, config.threads or default_threads())
-    nu = problem.model.nu
-    if problem.initial_mean is None:
-        mean = np.broadcast_to(problem.controls.normalize(problem.stance.ctrl), (config.knots, nu)).copy()
-    else:
-        mean = problem.initial_mean.copy()
-    dist = cem.initial(mean, c)
-    knots = np.empty((c.samples, config.knots, nu))
-    ctrl = backend.control_buffer(c.samples)
+    n = settings.samples
+    blocks = SampleBlocks(n, config.threads or default_threads())
+    mean = problem.start_knots()
+    frozen = np.clip(mean[:settings.frozen_knots], -1.0, 1.0)
+    state = optimizer.init(mean)
+    knots = np.empty((n, config.knots, problem.model.nu))
+    ctrl = backend.control_buffer(n)
     history: list[dict[str, float]] = []
-    pairs = config.horizon * problem.plan.patch.shape[1]
     stage_time = dict.fromkeys(STAGES, 0.0)
     clock = time.perf_counter
     phase_start = clock()
     interrupted = False
     done = 0
     try:
-        for k in range(c.iterations):
+        for k in range(settings.iterations):
             t0 = clock()
-            cem.sample(dist, c.samples, rng, c.include_mean, out=knots)
+            optimizer.sample(state, rng, out=knots)
+            knots[:, :settings.frozen_knots] = frozen  # whatever the optimizer drew there
             t1 = clock()
             blocks.map(lambda b: problem.controls.to_ctrl(knots[b], out=ctrl[b]))
             t2 = clock()
             stepping_before = backend.stepping_time
             result = backend.rollout(ctrl)
             t3 = clock()
-            scores = cost.CostBreakdown.concatenate(blocks.map(lambda b: score(problem, result, ctrl, b)))
+            scores = cost.CostBreakdown.concatenate(blocks.map(functools.partial(score, problem, result, ctrl)))
             t4 = clock()
             i = int(np.argmin(scores.total))
             if scores.total[i] < best.cost:
-                best = Best(float(scores.total[i]), knots[i].copy(), ctrl[i].copy(), result.qpos[i].copy(),
-                            result.qvel[i].copy(), result.touching[i].copy(), result.robot_contacts[i].copy(),
-                            scores.as_dict(i), int(scores.contact_errors[i]), first_iteration + k)
-            dist = cem.update(dist, knots, scores.total, c)
+                best = _best_of(scores, i, knots, ctrl, result, first_iteration + k)
+            state = optimizer.update(state, knots, scores.total)
             t5 = clock()
             stepping = backend.stepping_time - stepping_before
             for name, dt in zip(STAGES, (t1 - t0, t2 - t1, stepping, t3 - t2 - stepping, t4 - t3, t5 - t4)):
                 stage_time[name] += dt
             done = k + 1
-            record = {
-                "iteration": first_iteration + k,
-                "phase": phase,
-                "best_cost": best.cost,
-                "iteration_best_cost": float(scores.total[i]),
-                "mean_contact_error": best.contact_errors / pairs,
-                "iteration_mean_contact_error": float(scores.contact_errors[i]) / pairs,
-                "diverged": int(np.count_nonzero(~np.isfinite(scores.total))),
-                "mean_std": float(np.sqrt(dist.var).mean()),
-                "elapsed_s": clock() - start,
-            }
+            record = _record(problem, phase, first_iteration + k, best, scores, i) | optimizer.record(state)
+            record["elapsed_s"] = clock() - start
             history.append(record)
             if on_iteration is not None:
                 on_iteration(record)
@@ -325,7 +149,29 @@ def _cem_phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best
         interrupted = True
     finally:
         blocks.close()
-    return _Phase(c.samples, best, history, stage_time, done, interrupted, clock() - phase_start)
+    return _Phase(n, best, history, stage_time, done, interrupted, clock() - phase_start)
+
+
+def _best_of(scores: cost.CostBreakdown, i: int, knots: np.ndarray, ctrl: np.ndarray, result: RolloutResult,
+             iteration: int) -> Best:
+    return Best(float(scores.total[i]), knots[i].copy(), ctrl[i].copy(), result.qpos[i].copy(), result.qvel[i].copy(),
+                result.touching[i].copy(), result.robot_contacts[i].copy(), scores.as_dict(i),
+                int(scores.contact_errors[i]), iteration)
+
+
+def _record(problem: Problem, phase: int, iteration: int, best: Best, scores: cost.CostBreakdown,
+            i: int) -> dict[str, float]:
+    """The history row of an iteration, before the optimizer's own numbers and the elapsed time."""
+    pairs = problem.config.horizon * problem.plan.patch.shape[1]
+    return {
+        "iteration": iteration,
+        "phase": phase,
+        "best_cost": best.cost,
+        "iteration_best_cost": float(scores.total[i]),
+        "mean_contact_error": best.contact_errors / pairs,
+        "iteration_mean_contact_error": float(scores.contact_errors[i]) / pairs,
+        "diverged": int(np.count_nonzero(~np.isfinite(scores.total))),
+    }
 
 
 def score(problem: Problem, rollout: RolloutResult, ctrl: np.ndarray,
@@ -339,46 +185,3 @@ def score(problem: Problem, rollout: RolloutResult, ctrl: np.ndarray,
     return cost.evaluate(r.qpos[rows], r.qvel[rows], ctrl[rows], r.touching[rows], forbidden, r.diverged[rows],
                          problem.plan, problem.reference, problem.config.cost)
 
-
-def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | Path | None = None,
-          progress: bool = True, **overrides: Any) -> SolveResult:
-    """Solve `task` in one call (the Python API of ``zoco solve``).
-
-    Args:
-        task: task name (ignored when `config` is given).
-        config: a full config; defaults to the task's.
-        out: result directory to write (config, plan, arrays, metrics, figures); None writes nothing.
-        progress: show a progress display.
-        **overrides: shortcuts `samples`, `iterations`, `seed`, `threads`, `backend`, or any
-            top-level `SolveConfig` field.
-
-    Example:
-        >>> result = zoco.solve("trot", samples=64, iterations=3, out="runs/quick")
-    """
-    from zoco import outputs
-
-    config = config or tasks.get_task(task).default_config()
-    config = apply_overrides(config, overrides)
-    problem = build_problem(config)
-    display = outputs.ProgressDisplay(config) if progress else None
-    try:
-        result = run(problem, on_iteration=display.update if display else None)
-    finally:
-        if display:
-            display.close()
-    if out is not None:
-        outputs.write_result(result, Path(out))
-    return result
-
-
-def apply_overrides(config: SolveConfig, overrides: dict[str, Any]) -> SolveConfig:
-    """Apply keyword shortcuts (samples, iterations -> cem.*) and top-level fields."""
-    changes: dict[str, Any] = {}
-    for key, value in overrides.items():
-        if value is None:
-            continue
-        if key in ("samples", "iterations"):
-            changes.setdefault("cem", {})[key] = value
-        else:
-            changes[key] = value
-    return config.updated(changes) if changes else config

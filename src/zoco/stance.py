@@ -1,14 +1,15 @@
 """The settled initial stance every task starts from.
 
-With Kp = 30 and no gravity compensation the Go2 sags far below its home height and its rear
-legs fold; the home keyframe also starts the feet inside the floor. So zoco never starts from
-the keyframe directly. It places the robot with its feet just touching the start patch, then
-runs a slow integral action on the servo targets (u += ki (q_home - q) every step) until the
-joints hold the home angles, and finally holds those targets fixed and lets the robot come to
-rest. The result is a physically consistent equilibrium of the PD-controlled robot:
+With the paper's Kp = 30 and no gravity compensation the Go2 sags far below its home height and
+its rear legs fold; its home keyframe also starts the feet inside the floor. So zoco never starts
+from the home pose directly. It places the robot upright in its home pose with its lowest
+end-effector just touching the start patch, then runs a slow integral action on the servo targets
+(u += ki (q_home - q) every step) until the joints hold the home angles, and finally holds those
+targets fixed and lets the robot come to rest. The result is a physically consistent equilibrium of
+the PD-controlled robot:
 
 - `ctrl`: the servo targets that hold the stance (home angles plus gravity compensation), used
-  as the CEM's initial mean and as the control-regularization reference;
+  as the optimizer's initial mean and as the control-regularization reference;
 - `joints` and `height`: the joint angles and base height (world z) the robot actually holds,
   used as the cost's nominal joint positions and nominal height;
 - `state` and `warmstart`: the full physics state and the constraint solver's warm start, which
@@ -22,8 +23,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from zoco import robot
-from zoco.scene import CompiledScene
+from zoco.robots.base import BASE_POS, BASE_QUAT, JOINT_QPOS
+from zoco.scenes.compile import CompiledScene
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -50,7 +51,7 @@ class Stance:
 
 def settle(compiled: CompiledScene, integral_gain: float = 0.01, integral_time: float = 2.0,
            hold_time: float = 2.0) -> Stance:
-    """Settle the Go2 on the scene's start patch (see module docstring).
+    """Settle the robot on the scene's start patch (see module docstring).
 
     Args:
         compiled: the compiled scene.
@@ -58,22 +59,21 @@ def settle(compiled: CompiledScene, integral_gain: float = 0.01, integral_time: 
         integral_time: simulated seconds of integral action.
         hold_time: simulated seconds with the targets held fixed afterwards.
     """
-    model = compiled.model
-    scene = compiled.scene
+    model, scene, robot = compiled.model, compiled.scene, compiled.robot
     data = mujoco.MjData(model)
     ground = scene.patch(scene.start_patch).top_height()
     data.qpos[:2] = scene.start_xy
-    data.qpos[3:7] = (1, 0, 0, 0)
-    data.qpos[7:] = robot.HOME_JOINTS
+    data.qpos[BASE_QUAT] = (1, 0, 0, 0)
+    data.qpos[JOINT_QPOS] = robot.home_joints
     mujoco.mj_kinematics(model, data)
-    lowest_foot = min(data.geom_xpos[g, 2] for g in compiled.foot_geoms) - robot.FOOT_RADIUS
-    data.qpos[2] += ground - lowest_foot + 1e-4
+    data.qpos[2] += ground - robot.lowest_ee_point(model, data) + 1e-4
 
-    ctrl = robot.HOME_JOINTS.copy()
+    home, joints = robot.home_ctrl, robot.actuated_qpos
+    ctrl = home.copy()
     for _ in range(round(integral_time / model.opt.timestep)):
         data.ctrl[:] = ctrl
         mujoco.mj_step(model, data)
-        ctrl += integral_gain * (robot.HOME_JOINTS - data.qpos[7:])
+        ctrl += integral_gain * (home - data.qpos[joints])
     data.ctrl[:] = ctrl
     for _ in range(round(hold_time / model.opt.timestep)):
         mujoco.mj_step(model, data)
@@ -87,8 +87,8 @@ def settle(compiled: CompiledScene, integral_gain: float = 0.01, integral_time: 
         state=state,
         warmstart=data.qacc_warmstart.copy(),
         ctrl=ctrl,
-        joints=data.qpos[7:].copy(),
+        joints=data.qpos[JOINT_QPOS].copy(),
         height=float(data.qpos[2]),
-        base_pos=data.qpos[:3].copy(),
+        base_pos=data.qpos[BASE_POS].copy(),
         residual_speed=float(np.abs(data.qvel).max()),
     )

@@ -6,6 +6,8 @@ after applying control u_t, and the contacts of that same state. Backends simula
 step internally where their contact data lags the state by one step.
 """
 
-from zoco.rollout.base import RolloutBackend, RolloutResult, available_backends, create_backend
+from zoco.rollout.base import RolloutBackend, RolloutResult, default_threads
+from zoco.rollout.registry import available_backends, create_backend, register_backend, resolve_backend
 
-__all__ = ["RolloutBackend", "RolloutResult", "available_backends", "create_backend"]
+__all__ = ["RolloutBackend", "RolloutResult", "available_backends", "create_backend", "default_threads",
+           "register_backend", "resolve_backend"]

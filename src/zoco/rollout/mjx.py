@@ -43,7 +43,8 @@ import numpy as np
 from jax import numpy as jp
 from mujoco import mjx
 
-from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult, found_sensor_table, unpack_found
+from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult
+from zoco.rollout.contacts import found_sensor_table, unpack_found
 
 
 def gpu_available() -> bool:

@@ -23,7 +23,8 @@ wp.config.log_level = max(wp.config.log_level, wp.LOG_WARNING)
 
 import mujoco_warp as mjw
 
-from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult, found_sensor_table, unpack_found
+from zoco.rollout.base import DIVERGENCE_LIMIT, RolloutBackend, RolloutResult
+from zoco.rollout.contacts import found_sensor_table, unpack_found
 
 # State that a rollout restores in every world (the rest of Data is recomputed by each step).
 _STATE_FIELDS = ("time", "qpos", "qvel", "act", "qacc_warmstart", "history", "plastic")
@@ -41,7 +42,7 @@ def _record(step: int, qpos: wp.array2d(dtype=float), qvel: wp.array2d(dtype=flo
             bad_out: wp.array2d(dtype=int)):
     """Per world: copy the state after `step` and flag NaN or huge values (dim: nworld)."""
     w = wp.tid()
-    bad = int(0)  # noqa: UP018, RUF046  (Warp: int(0) declares a variable the loops may reassign)
+    bad = int(0)  # noqa: UP018  (Warp: int(0) declares a variable the loops may reassign)
     for i in range(qpos.shape[1]):
         x = qpos[w, i]
         qpos_out[step, w, i] = x

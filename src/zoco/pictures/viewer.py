@@ -19,13 +19,14 @@ import os
 import threading
 import time
 import webbrowser
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
-
-from zoco import render
-from zoco.robot import FEET
+from zoco.outputs.results import load_result
+from zoco.pictures.replay import Motion, Replay, add_foot_markers, add_patch_grids, frame_times
+from zoco.pictures.templates import template
+from zoco.pictures.video import RenderOptions
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
@@ -45,17 +46,17 @@ class ReplayFrames:
     meta: dict
 
 
-def render_frames(path: str | Path, options: render.RenderOptions = render.RenderOptions(),
+def render_frames(path: str | Path, options: RenderOptions = RenderOptions(),
                   log: Callable[[str], None] | None = None) -> ReplayFrames:
     """Render the result directory `path` at real time into JPEG frames for the replay page."""
     from PIL import Image
 
-    result = render.load_result(path)
+    result = load_result(path)
     result.model.vis.quality.offsamples = options.samples
-    times = render.frame_times(result.duration, options.fps)
+    times = frame_times(result.duration, options.fps)
     jpegs, planned, realized = [], [], []
     start = time.perf_counter()
-    with render.Replay(result, options.width, options.height) as replay:
+    with Replay(result, options.width, options.height) as replay:
         for t in times:
             st = replay.state(float(t))
             buf = io.BytesIO()
@@ -70,7 +71,7 @@ def render_frames(path: str | Path, options: render.RenderOptions = render.Rende
         "fps": options.fps,
         "duration": result.duration,
         "times": [round(float(t), 4) for t in times],
-        "feet": list(FEET),
+        "feet": list(result.problem.compiled.robot.end_effectors),
         "patches": list(result.problem.compiled.patch_names),
         "planned": planned,
         "realized": realized,
@@ -85,7 +86,7 @@ def render_frames(path: str | Path, options: render.RenderOptions = render.Rende
 def player_html(meta: dict, frame_urls: list[str], title: str = "zoco replay") -> str:
     """A standalone replay page: `frame_urls` (one per frame: paths or data URIs) played at `meta['fps']`."""
     data = json.dumps({"meta": meta, "frames": frame_urls})
-    return (_PAGE.replace("__TITLE__", html.escape(title))
+    return (template("viewer.html").replace("__TITLE__", html.escape(title))
             .replace("__WIDTH__", str(meta["width"]))
             .replace("__HEIGHT__", str(meta["height"]))
             .replace("__DATA__", data.replace("</", "<\\/")))
@@ -116,7 +117,7 @@ class ReplayServer(http.server.ThreadingHTTPServer):
 class _Handler(http.server.BaseHTTPRequestHandler):
     server: ReplayServer
 
-    def do_GET(self) -> None:  # noqa: N802 - http.server's naming
+    def do_GET(self) -> None:
         route = self.server.routes.get(self.path.split("?", 1)[0])
         if route is None:
             self.send_error(404)
@@ -129,12 +130,12 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         self.end_headers()
         self.wfile.write(body)
 
-    def log_message(self, format: str, *args) -> None:  # noqa: A002 - quiet: no per-request lines
+    def log_message(self, format: str, *args) -> None:
         pass
 
 
 def serve(path: str | Path, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, open_browser: bool = True,
-          options: render.RenderOptions = render.RenderOptions(), log: Callable[[str], None] = print) -> None:
+          options: RenderOptions = RenderOptions(), log: Callable[[str], None] = print) -> None:
     """Render `path`'s frames, then serve the replay until Ctrl-C."""
     frames = render_frames(path, options, log)
     try:
@@ -167,14 +168,14 @@ def native(path: str | Path, speed: float = 1.0) -> None:
     if not has_display():
         raise RuntimeError("zoco view --native needs a display (DISPLAY or WAYLAND_DISPLAY is not set); "
                            "use `zoco view DIR` for the browser replay")
-    result = render.load_result(path)
+    result = load_result(path)
     model = result.model
     data = mujoco.MjData(model)
-    motion = render.Motion(result)
+    motion = Motion(result)
     with mujoco.viewer.launch_passive(model, data, show_left_ui=False, show_right_ui=False) as handle:
         with handle.lock():
             handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            handle.cam.trackbodyid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
+            handle.cam.trackbodyid = result.problem.compiled.robot.base_body
             handle.cam.distance, handle.cam.azimuth, handle.cam.elevation = 1.3, 120.0, -25.0
         start = time.perf_counter()
         while handle.is_running():
@@ -184,114 +185,7 @@ def native(path: str | Path, speed: float = 1.0) -> None:
                 data.qpos[:] = st.qpos
                 mujoco.mj_forward(model, data)
                 handle.user_scn.ngeom = 0
-                render.add_patch_grids(handle.user_scn, result.problem.compiled, data, data.qpos[:3])
-                render.add_foot_markers(handle.user_scn, result.problem.compiled, data, st)
+                add_patch_grids(handle.user_scn, result.problem.compiled, data, data.qpos[:3])
+                add_foot_markers(handle.user_scn, result.problem.compiled, data, st)
             handle.sync()
             time.sleep(1 / 60)
-
-
-_PAGE = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>__TITLE__</title>
-<link rel="icon" href="data:,">
-<meta name="viewport" content="width=device-width, initial-scale=1">
-<style>
-body { font-family: system-ui, sans-serif; margin: 16px; background: #f4f6f8; color: #222; }
-#stage { display: block; width: min(100%, __WIDTH__px); aspect-ratio: __WIDTH__ / __HEIGHT__;
-         background: #e2e9f0; border: 1px solid #ccd; }
-#controls { display: flex; gap: 10px; align-items: center; margin: 8px 0; width: min(100%, __WIDTH__px); }
-#slider { flex: 1; }
-button { min-width: 64px; }
-table { border-collapse: collapse; font-size: 14px; }
-td, th { border: 1px solid #ccd; padding: 2px 10px; text-align: center; }
-.contact { background: #ffb36b; } .air { background: #ddd; }
-.met { background: #9be3ad; } .missed { background: #f59a9a; }
-</style></head><body>
-<h2>__TITLE__</h2>
-<canvas id="stage" width="__WIDTH__" height="__HEIGHT__"></canvas>
-<div id="controls">
-  <button id="play">Play</button>
-  <input id="slider" type="range" min="0" value="0" step="1" aria-label="time">
-  <span id="clock">0.00 s</span>
-  <select id="speed" aria-label="speed"><option value="0.25">0.25x</option><option value="0.5">0.5x</option>
-    <option value="1" selected>1x</option><option value="2">2x</option></select>
-  <label><input id="loop" type="checkbox" checked> loop</label>
-</div>
-<table><thead><tr><th>foot</th><th>planned</th><th>realized</th></tr></thead><tbody id="feet"></tbody></table>
-<p id="status">loading frames...</p>
-<script id="replay-data" type="application/json">__DATA__</script>
-<script>
-"use strict";
-const {meta, frames} = JSON.parse(document.getElementById("replay-data").textContent);
-const canvas = document.getElementById("stage"), ctx = canvas.getContext("2d");
-const slider = document.getElementById("slider"), clock = document.getElementById("clock");
-const playButton = document.getElementById("play"), status = document.getElementById("status");
-const feetBody = document.getElementById("feet");
-slider.max = String(frames.length - 1);
-const rows = meta.feet.map(name => {
-  const tr = document.createElement("tr");
-  tr.innerHTML = `<td>${name}</td><td></td><td></td>`;
-  feetBody.appendChild(tr);
-  return tr;
-});
-const patchName = i => (i < 0 ? "-" : meta.patches[i]);
-let loaded = 0;
-const images = frames.map((src, i) => {
-  const im = new Image();
-  im.onload = () => {
-    loaded += 1;
-    if (i === index) show(index);
-    if (loaded === frames.length) {
-      status.textContent = `${frames.length} frames at ${meta.fps} fps. Space: play/pause, arrows: step.`;
-      document.body.dataset.ready = "1";
-    }
-  };
-  im.onerror = () => { status.textContent = `could not load frame ${i}`; console.error(`frame ${i} failed to load`); };
-  im.src = src;
-  return im;
-});
-let index = 0, playing = false, startWall = 0, startTime = 0;
-
-function show(i) {
-  index = Math.max(0, Math.min(frames.length - 1, i));
-  const im = images[index];
-  if (im.complete && im.naturalWidth) ctx.drawImage(im, 0, 0, canvas.width, canvas.height);
-  slider.value = String(index);
-  clock.textContent = `${meta.times[index].toFixed(2)} / ${meta.duration.toFixed(2)} s`;
-  rows.forEach((tr, e) => {
-    const p = meta.planned[index][e], r = meta.realized[index][e];
-    tr.children[1].textContent = patchName(p);
-    tr.children[1].className = p < 0 ? "air" : (p === r ? "met" : "missed");
-    tr.children[2].textContent = patchName(r);
-    tr.children[2].className = r < 0 ? "air" : "contact";
-  });
-}
-function setPlaying(on) {
-  playing = on;
-  playButton.textContent = on ? "Pause" : "Play";
-  if (on) {
-    if (index >= frames.length - 1) index = 0;
-    startWall = performance.now(); startTime = meta.times[index];
-    requestAnimationFrame(tick);
-  }
-}
-function tick(now) {
-  if (!playing) return;
-  let t = startTime + (now - startWall) / 1000 * Number(document.getElementById("speed").value);
-  if (t > meta.duration) {
-    if (!document.getElementById("loop").checked) { show(frames.length - 1); setPlaying(false); return; }
-    t %= meta.duration; startWall = now; startTime = t;
-  }
-  show(Math.round(t * meta.fps));
-  requestAnimationFrame(tick);
-}
-playButton.addEventListener("click", () => setPlaying(!playing));
-slider.addEventListener("input", () => { setPlaying(false); show(Number(slider.value)); });
-document.getElementById("speed").addEventListener("change", () => { if (playing) setPlaying(true); });
-document.addEventListener("keydown", ev => {
-  if (ev.code === "Space") { ev.preventDefault(); setPlaying(!playing); }
-  else if (ev.code === "ArrowRight") { setPlaying(false); show(index + 1); }
-  else if (ev.code === "ArrowLeft") { setPlaying(false); show(index - 1); }
-});
-show(0);
-</script></body></html>
-"""

@@ -1,25 +1,17 @@
-"""``zoco batch`` and ``zoco dataset``: the command-line side of `zoco.batch` and `zoco.dataset`."""
+"""``zoco batch`` and ``zoco dataset``: the command-line side of `zoco.batch` and the datasets."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Optional
 
 import typer
-from rich.console import Console
+from rich.markup import escape
 
-from zoco.terminal import fail, sigterm_as_ctrl_c
+from zoco.cli.terminal import console, fail, sigterm_as_ctrl_c
+from zoco.outputs.progress import duration
 
-console = Console(stderr=True, soft_wrap=True)  # paths in messages stay copyable
 dataset_app = typer.Typer(no_args_is_help=True, help="Inspect datasets written by `zoco batch`.")
-
-
-def _duration(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "-"
-    seconds = round(seconds)
-    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
 
 
 def batch(
@@ -38,8 +30,8 @@ def batch(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
 ) -> None:
     """Run every job of SPEC (a grid of tasks, gaits, speeds, seeds, ...) into the dataset OUT."""
-    from zoco.batch import load_spec, run_batch
-    from zoco.config import ConfigError
+    from zoco.batch.spec import load_spec
+    from zoco.errors import ConfigError
 
     if address is not None and not ray:
         fail(f"ADDRESS {address!r} given without --ray")
@@ -49,7 +41,7 @@ def batch(
         fail(str(err))
     jobs = batch_spec.jobs
     dropped = f" ({batch_spec.duplicates} duplicate grid points dropped)" if batch_spec.duplicates else ""
-    console.print(f"[bold]{batch_spec.name}[/]: {len(jobs)} jobs{dropped} -> {out}")
+    console.print(f"[bold]{escape(batch_spec.name)}[/]: {len(jobs)} jobs{dropped} -> {escape(str(out))}")
     if dry_run:
         for job in jobs:
             typer.echo(f"{job.index:5d}  {job.job_id}  {job.config.task:6s} {job.label()}")
@@ -59,12 +51,32 @@ def batch(
             import ray as _  # noqa: F401
         except ImportError:
             fail("--ray needs Ray: pip install 'zoco[ray]'")
-    display = None if quiet else _BatchDisplay(len(jobs))
-    report, error = None, None
+    report = _run(batch_spec, out, quiet, workers=workers, threads=threads, ray=ray, ray_address=address,
+                  retries=retries)
+    for note in report.notes:
+        console.print(f"[yellow]note:[/] {escape(note)}")
+    if report.skipped == report.total:
+        console.print(f"all {report.total} jobs are already in {escape(str(out))}")
+        return
+    console.print(f"{report.done} done, {report.failed} failed, {report.skipped} already in {escape(str(out))}; "
+                  f"{report.executor}: {report.workers} x {report.threads} threads, "
+                  f"{duration(report.elapsed_s)} ({report.jobs_per_hour:.0f} jobs/h)")
+    if report.failed:
+        console.print(f"[yellow]{report.failed} job(s) failed[/]: `zoco dataset info {escape(str(out))}` lists why; "
+                      f"rerunning retries them")
+        raise typer.Exit(1)
+
+
+def _run(batch_spec, out: Path, quiet: bool, **options):
+    """`run_batch` with progress; an interrupt (Ctrl-C, SIGTERM) keeps every finished job and exits 130."""
+    from zoco.batch.run import run_batch
+    from zoco.outputs.progress import BatchProgress
+
+    display = None if quiet else BatchProgress(len(batch_spec.jobs))
+    error = None
     try:
-        with sigterm_as_ctrl_c():  # stopped either way, every finished job is kept
-            report = run_batch(batch_spec, out, workers=workers, threads=threads, ray=ray, ray_address=address,
-                               retries=retries, on_update=display.update if display else None)
+        with sigterm_as_ctrl_c():
+            return run_batch(batch_spec, out, on_update=display.update if display else None, **options)
     except KeyboardInterrupt:
         pass
     except (RuntimeError, ValueError, OSError) as err:
@@ -74,54 +86,8 @@ def batch(
             display.close()
     if error is not None:
         fail(error)
-    if report is None:
-        console.print("[yellow]interrupted[/]: finished jobs are in the dataset; run the same command to resume")
-        raise typer.Exit(130)
-    for note in report.notes:
-        console.print(f"[yellow]note:[/] {note}")
-    if report.skipped == report.total:
-        console.print(f"all {report.total} jobs are already in {out}")
-        return
-    console.print(f"{report.done} done, {report.failed} failed, {report.skipped} already in {out}; "
-                  f"{report.executor}: {report.workers} x {report.threads} threads, "
-                  f"{_duration(report.elapsed_s)} ({report.jobs_per_hour:.0f} jobs/h)")
-    if report.failed:
-        console.print(f"[yellow]{report.failed} job(s) failed[/]: `zoco dataset info {out}` lists why; "
-                      f"rerunning retries them")
-        raise typer.Exit(1)
-
-
-class _BatchDisplay:
-    """Overall progress: jobs done, failed and running, rate, time left; one line per finished job."""
-
-    def __init__(self, total: int):
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        self._progress = Progress(
-            TextColumn("[bold]jobs[/]"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("failed {task.fields[failed]}  running {task.fields[running]}  {task.fields[rate]} jobs/h"),
-            TimeElapsedColumn(), TextColumn("left {task.fields[left]}"), console=console,
-        )
-        self._task = self._progress.add_task("batch", total=total, failed=0, running=0, rate="-", left="-")
-        self._progress.start()
-
-    def update(self, report, entry) -> None:
-        rate = report.jobs_per_hour
-        self._progress.update(self._task, completed=report.skipped + report.done + report.failed,
-                              failed=report.failed, running=report.running,
-                              rate="-" if math.isnan(rate) else f"{rate:.0f}", left=_duration(report.eta_s))
-        if entry is None:
-            return
-        label = " ".join(f"{k}={v}" for k, v in entry.params.items())
-        if entry.status == "done":
-            m = entry.metrics
-            self._progress.console.print(f"[green]done[/]   {label}  contact err {m['mean_contact_error']:.3f}  "
-                                         f"cost {m['final_cost']:.1f}  {m['wall_time_s']:.1f} s")
-        else:
-            self._progress.console.print(f"[red]failed[/] {label}: {entry.error}")
-
-    def close(self) -> None:
-        self._progress.stop()
+    console.print("[yellow]interrupted[/]: finished jobs are in the dataset; run the same command to resume")
+    raise typer.Exit(130)
 
 
 @dataset_app.command("info")
@@ -132,7 +98,7 @@ def info(
     bins: int = typer.Option(10, "--bins", min=1, help="contact-error histogram bins"),
 ) -> None:
     """Summary of a dataset: jobs by status and task, success rate, contact-error histogram."""
-    from zoco.dataset import summary
+    from zoco.outputs.dataset_reader import summary
 
     if not path.exists():
         fail(f"no such dataset: {path}")

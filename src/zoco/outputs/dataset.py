@@ -1,4 +1,4 @@
-"""Trajectory datasets in HDF5: the writer `zoco batch` uses, and the loader.
+"""Trajectory datasets in HDF5: the format, and the single writer that `zoco batch` appends with.
 
 A dataset is one HDF5 file, readable with plain h5py (or any HDF5 reader)::
 
@@ -13,7 +13,7 @@ A dataset is one HDF5 file, readable with plain h5py (or any HDF5 reader)::
         realized_patch       (T, n_ee)           realized contact patch per foot (-1: none)
         touching             (T, n_ee, n_patches) bool, foot i touches patch j
         robot_contacts       (T, n_robot_patches) robot bodies touching each forbidden-capable patch
-        history              (K,) table, one row per CEM iteration
+        history              (K,) table, one row per iteration
         attrs: job_id, task, final_cost, mean_contact_error, feet, patch_names, and JSON strings
                config (the resolved SolveConfig), params (the job's grid values), metrics
                (`zoco.metrics.summarize`), plan (the contact plan as in a plan file)
@@ -28,7 +28,7 @@ Reading it without zoco::
             qpos, ctrl = g["qpos"][:], g["ctrl"][:]
             params = json.loads(g.attrs["params"])
 
-or with `Dataset` below. Timing fields (`is_timing`) naturally differ between two runs of the
+or with `zoco.outputs.dataset_reader.Dataset`. Timing fields (`is_timing`) naturally differ between two runs of the
 same spec; everything else is identical (a seed fixes a trajectory).
 
 Crash safety: the single writer opens the file only to append one entry, writes it under
@@ -36,7 +36,8 @@ Crash safety: the single writer opens the file only to append one entry, writes 
 reopening, leftover staging groups are dropped and rows are reconciled with the groups present, so
 an interrupted write never shows up as an entry. If the file itself was damaged (a kill in the
 middle of an HDF5 write), it is moved aside and rebuilt: the batch reruns the missing jobs, which
-reproduces them.
+reproduces them. A format 1 file (zoco 0.1) is upgraded in place when a batch next writes to it:
+its jobs table gains the robot and optimizer columns and stores gait offsets as JSON.
 """
 
 from __future__ import annotations
@@ -44,19 +45,20 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from importlib.metadata import version
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import h5py
 import numpy as np
 
-if TYPE_CHECKING:
-    from zoco.batch import Job
+from zoco.config import GaitConfig, validate
+from zoco.gaits import GAITS
 
 FORMAT = "zoco-dataset"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
 def is_timing(name: str) -> bool:
@@ -67,18 +69,20 @@ def is_timing(name: str) -> bool:
 
 _STR = h5py.string_dtype()
 JOB_COLUMNS = np.dtype([
-    ("job_id", _STR), ("status", _STR), ("task", _STR), ("gait", _STR), ("plan_file", _STR),
-    ("period", "f8"), ("duty", "f8"), ("offsets", "f8", (4,)), ("v_des", "f8", (3,)), ("seed", "i8"),
+    ("job_id", _STR), ("status", _STR), ("task", _STR), ("robot", _STR), ("optimizer", _STR), ("gait", _STR),
+    ("plan_file", _STR), ("period", "f8"), ("duty", "f8"), ("offsets", _STR), ("v_des", "f8", (3,)), ("seed", "i8"),
     ("samples", "i8"), ("iterations", "i8"), ("horizon", "i8"), ("knots", "i8"),
     ("final_cost", "f8"), ("mean_contact_error", "f8"), ("contact_errors", "i8"), ("forward_distance_m", "f8"),
     ("distance_m", "f8"), ("final_height_m", "f8"), ("min_height_m", "f8"), ("wall_time_s", "f8"),
     ("host", _STR), ("error", _STR), ("params", _STR), ("config", _STR),
 ])
 """The `/jobs` table. status: pending, done or failed; gait: the preset name, "custom", or "file"
-(a plan file); metrics are NaN (-1 for counts) until the job is done; params, config: JSON."""
+(a plan file); offsets: the gait's phase offsets (JSON, null for a plan file); metrics are NaN (-1
+for counts) until the job is done; params, config: JSON."""
 
-_METRIC_COLUMNS = ("final_cost", "mean_contact_error", "contact_errors", "forward_distance_m", "distance_m",
-                   "final_height_m", "min_height_m", "wall_time_s")
+JSON_COLUMNS = ("offsets", "params", "config")
+METRIC_COLUMNS = ("final_cost", "mean_contact_error", "contact_errors", "forward_distance_m", "distance_m",
+                  "final_height_m", "min_height_m", "wall_time_s")
 ARRAYS = ("time", "qpos", "qvel", "ctrl", "knots", "knots_normalized", "planned_patch", "realized_patch",
           "touching", "robot_contacts")
 """The arrays of every trajectory group (shapes in the module docstring)."""
@@ -95,7 +99,7 @@ class Entry:
         params: the job's grid values.
         metrics: `zoco.metrics.summarize` of the solve (done only).
         arrays: the arrays listed in the module docstring (done only).
-        history: `(K,)` structured array, one row per CEM iteration (done only).
+        history: `(K,)` structured array, one row per iteration (done only).
         plan: the contact plan as a plan-file mapping (done only).
         patch_names: scene patch names the patch indices refer to.
         error: why the job failed.
@@ -123,34 +127,6 @@ def history_table(history: Sequence[dict[str, float]]) -> np.ndarray:
     return np.array([tuple(r.values()) for r in history], dtype=dtype)
 
 
-# ---- per-job part files --------------------------------------------------------------------------
-def write_part(parts_dir: Path, entry: Entry) -> Path:
-    """Write `entry` to ``parts_dir/<job_id>.npz`` atomically (a temporary file renamed into place),
-    so a reader sees either no part or a complete one."""
-    final = parts_dir / f"{entry.job_id}.npz"
-    tmp = parts_dir / f".{entry.job_id}.{os.getpid()}.tmp"
-    meta = {"job_id": entry.job_id, "status": entry.status, "config": entry.config, "params": entry.params,
-            "metrics": entry.metrics, "plan": entry.plan, "patch_names": entry.patch_names,
-            "error": entry.error, "host": entry.host}
-    extra = {"__meta__": np.array(json.dumps(meta))}
-    if entry.history is not None:
-        extra["__history__"] = entry.history
-    with tmp.open("wb") as f:
-        np.savez(f, **entry.arrays, **extra)
-    os.replace(tmp, final)
-    return final
-
-
-def read_part(path: Path) -> Entry:
-    with np.load(path, allow_pickle=False) as data:
-        meta = json.loads(str(data["__meta__"]))
-        history = data["__history__"] if "__history__" in data else None
-        arrays = {k: data[k] for k in data.files if not k.startswith("__")}
-    return Entry(meta["job_id"], meta["status"], meta["config"], meta["params"], meta["metrics"], arrays,
-                 history, meta["plan"], meta["patch_names"], meta["error"], meta["host"])
-
-
-# ---- writer --------------------------------------------------------------------------------------
 class DatasetWriter:
     """The single process that appends to a dataset file.
 
@@ -160,27 +136,27 @@ class DatasetWriter:
 
     Args:
         path: the HDF5 file (created if missing).
-        jobs: the spec's jobs; those without a row get a pending one, in this order.
+        jobs: the spec's jobs as pending entries; those without a row get one, in this order.
         spec_text: the spec, stored in the root attributes.
 
     Attributes:
         notes: what opening repaired, for the user.
     """
 
-    def __init__(self, path: str | Path, jobs: Sequence["Job"], spec_text: str = ""):
+    def __init__(self, path: str | Path, jobs: Sequence[Entry], spec_text: str = ""):
         self.path = Path(path)
         self.notes: list[str] = []
         with self._open() as f:
             f.attrs["spec"] = spec_text
             rows = f["jobs"][:]
-            self._row = {_text(r["job_id"]): i for i, r in enumerate(rows)}
-            self._status = {_text(r["job_id"]): _text(r["status"]) for r in rows}
+            self._row = {decoded(r["job_id"]): i for i, r in enumerate(rows)}
+            self._status = {decoded(r["job_id"]): decoded(r["status"]) for r in rows}
             self._reconcile(f)
             new = [j for j in jobs if j.job_id not in self._row]
             if new:
                 start = len(self._row)
                 f["jobs"].resize((start + len(new),))
-                f["jobs"][start:] = np.concatenate([_row(_job_data(j)) for j in new])
+                f["jobs"][start:] = np.concatenate([_row(_entry_row(j)) for j in new])
                 for i, j in enumerate(new):
                     self._row[j.job_id] = start + i
                     self._status[j.job_id] = "pending"
@@ -200,6 +176,8 @@ class DatasetWriter:
                     f.close()
                     raise ValueError(f"{self.path} exists and is not a zoco dataset; choose another --out")
                 if "jobs" in f and "trajectories" in f:
+                    if f["jobs"].dtype != JOB_COLUMNS:
+                        self._upgrade(f)
                     return f
                 f.close()
                 self._set_aside("its jobs table or trajectories group is missing")
@@ -212,6 +190,18 @@ class DatasetWriter:
             f.create_group("trajectories")
         os.replace(tmp, self.path)
         return open_file(self.path, "a")
+
+    def _upgrade(self, f: h5py.File) -> None:
+        """Rewrite an older jobs table in the current columns (module docstring)."""
+        old = f["jobs"][:]
+        rows = [_row({**{name: decoded(r[name]) for name in ("job_id", "status", "host", "error")},
+                      "config": json.loads(decoded(r["config"])), "params": json.loads(decoded(r["params"])),
+                      "metrics": {name: r[name] for name in METRIC_COLUMNS}}) for r in old]
+        del f["jobs"]
+        f.create_dataset("jobs", data=np.concatenate(rows) if rows else np.zeros(0, JOB_COLUMNS), maxshape=(None,),
+                         dtype=JOB_COLUMNS, chunks=(256,))
+        f.attrs["format_version"] = FORMAT_VERSION
+        self.notes.append(f"upgraded {self.path} to dataset format {FORMAT_VERSION} (robot and optimizer columns)")
 
     def _set_aside(self, why: str) -> None:
         aside = self.path.with_name(f"{self.path.name}.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -231,8 +221,8 @@ class DatasetWriter:
         for job_id, status in list(self._status.items()):
             if status == "done" and job_id not in groups:
                 row = f["jobs"][self._row[job_id]]
-                self._set_row(f, {"job_id": job_id, "status": "pending", "config": json.loads(_text(row["config"])),
-                                  "params": json.loads(_text(row["params"]))})
+                self._set_row(f, {"job_id": job_id, "status": "pending", "config": json.loads(decoded(row["config"])),
+                                  "params": json.loads(decoded(row["params"]))})
 
     def status(self, job_id: str) -> str:
         """pending, done or failed."""
@@ -293,178 +283,43 @@ def _write_group(group: h5py.Group, entry: Entry) -> None:
 
 def _entry_data(group: h5py.Group) -> dict[str, Any]:
     a = group.attrs
-    return {"job_id": _text(a["job_id"]), "status": "done", "config": json.loads(a["config"]),
-            "params": json.loads(a["params"]), "metrics": json.loads(a["metrics"]), "host": _text(a["host"])}
+    return {"job_id": decoded(a["job_id"]), "status": "done", "config": json.loads(a["config"]),
+            "params": json.loads(a["params"]), "metrics": json.loads(a["metrics"]), "host": decoded(a["host"])}
 
 
-def _job_data(job: "Job") -> dict[str, Any]:
-    return {"job_id": job.job_id, "status": "pending", "config": job.config.model_dump(mode="json"),
-            "params": job.params}
+def _entry_row(entry: Entry) -> dict[str, Any]:
+    return {"job_id": entry.job_id, "status": entry.status, "config": entry.config, "params": entry.params,
+            "metrics": entry.metrics, "error": entry.error, "host": entry.host}
 
 
 def _row(data: dict[str, Any]) -> np.ndarray:
-    """`(1,)` table row from a job's id, status, config, params and (when done) metrics."""
-    from zoco.config import GaitConfig
-    from zoco.plan import GAITS
-
-    c, m = data["config"], data.get("metrics") or {}
+    """`(1,)` table row from a job's id, status, config (any format's: it is read as a
+    `SolveConfig`), params and (when done) metrics."""
+    c, m = validate(data["config"], f"job {data['job_id']}").model_dump(mode="json"), data.get("metrics") or {}
     row = np.zeros(1, dtype=JOB_COLUMNS)[0]
     gait = c.get("gait")
     if c.get("plan_file"):
-        row["gait"], row["period"], row["duty"], row["offsets"] = "file", np.nan, np.nan, np.nan
+        row["gait"], row["period"], row["duty"], row["offsets"] = "file", np.nan, np.nan, "null"
     else:
         row["gait"] = next((name for name, g in GAITS.items() if gait == GaitConfig.of(g).model_dump(mode="json")),
                            "custom")
-        row["period"], row["duty"], row["offsets"] = gait["period"], gait["duty"], gait["offsets"]
+        row["period"], row["duty"], row["offsets"] = gait["period"], gait["duty"], json.dumps(gait["offsets"])
     row["job_id"], row["status"], row["task"] = data["job_id"], data["status"], c["task"]
+    row["robot"], row["optimizer"] = c["robot"], c["optimizer"]["name"]
     row["plan_file"] = c.get("plan_file") or ""
     row["v_des"], row["seed"], row["horizon"], row["knots"] = c["v_des"], c["seed"], c["horizon"], c["knots"]
-    row["samples"], row["iterations"] = c["cem"]["samples"], c["cem"]["iterations"]
-    for name in _METRIC_COLUMNS:
+    row["samples"], row["iterations"] = c["optimizer"]["samples"], c["optimizer"]["iterations"]
+    for name in METRIC_COLUMNS:
         row[name] = m.get(name, -1 if name == "contact_errors" else np.nan)
     row["host"], row["error"] = data.get("host", ""), data.get("error", "")
     row["params"], row["config"] = json.dumps(data["params"]), json.dumps(c)
     return np.array([row], dtype=JOB_COLUMNS)
 
 
-def _text(value: Any) -> str:
+def decoded(value: Any) -> str:
+    """An HDF5 string (bytes or str) as str."""
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
 def _zoco_version() -> str:
-    from zoco import __version__
-
-    return __version__
-
-
-# ---- loader --------------------------------------------------------------------------------------
-@dataclass
-class Trajectory:
-    """One dataset entry. `traj["qpos"]` etc. give the arrays (shapes in the module docstring).
-
-    Attributes:
-        job_id: the job's content hash.
-        params: the job's grid values.
-        config: the resolved `SolveConfig` as JSON data (`SolveConfig.model_validate(config)` rebuilds it).
-        metrics: summary numbers (`zoco.metrics.summarize`).
-        plan: the contact plan as a plan-file mapping (`ContactPlan.from_dict(plan)` rebuilds it).
-        patch_names: names of the patches that patch indices refer to.
-        arrays: name -> array.
-        history: `(K,)` structured array, one row per CEM iteration.
-    """
-
-    job_id: str
-    params: dict[str, Any]
-    config: dict[str, Any]
-    metrics: dict[str, Any]
-    plan: dict[str, Any]
-    patch_names: list[str]
-    arrays: dict[str, np.ndarray]
-    history: np.ndarray
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.arrays[name]
-
-    @property
-    def cost(self) -> float:
-        return self.metrics["final_cost"]
-
-    @property
-    def mean_contact_error(self) -> float:
-        return self.metrics["mean_contact_error"]
-
-
-class Dataset:
-    """Read a dataset that `zoco batch` wrote.
-
-    Example:
-        >>> from zoco.dataset import Dataset
-        >>> with Dataset("runs/small.h5") as ds:
-        ...     print(len(ds), ds.jobs()[0]["status"])
-        ...     for traj in ds:                     # finished jobs, in spec order
-        ...         states, controls = traj["qpos"], traj["ctrl"]
-        ...     good = [t for t in ds if t.mean_contact_error <= 0.1]
-    """
-
-    def __init__(self, path: str | Path):
-        self.path = Path(path)
-        self._file = open_file(self.path, "r")
-        if self._file.attrs.get("format") != FORMAT:
-            self._file.close()
-            raise ValueError(f"{self.path} is not a zoco dataset")
-        self._rows = self._file["jobs"][:]
-        groups = self._file["trajectories"]
-        self.ids: list[str] = [j for j in (_text(r["job_id"]) for r in self._rows) if j in groups]
-        """Job ids of the finished trajectories, in spec order."""
-
-    def jobs(self) -> list[dict[str, Any]]:
-        """The jobs table as one dict per job (strings decoded, params and config parsed)."""
-        out = []
-        for r in self._rows:
-            row = {name: _text(r[name]) if JOB_COLUMNS[name] == _STR else r[name].tolist()
-                   for name in JOB_COLUMNS.names}
-            row["params"], row["config"] = json.loads(row["params"]), json.loads(row["config"])
-            out.append(row)
-        return out
-
-    def __len__(self) -> int:
-        return len(self.ids)
-
-    def __iter__(self) -> Iterator[Trajectory]:
-        return (self[j] for j in self.ids)
-
-    def __getitem__(self, key: int | str) -> Trajectory:
-        """The trajectory at position `key` of `ids`, or of job id `key`."""
-        job_id = self.ids[key] if isinstance(key, int) else key
-        g = self._file["trajectories"][job_id]
-        a = g.attrs
-        return Trajectory(job_id, json.loads(a["params"]), json.loads(a["config"]), json.loads(a["metrics"]),
-                          json.loads(a["plan"]), [_text(p) for p in a["patch_names"]],
-                          {name: g[name][()] for name in ARRAYS}, g["history"][()])
-
-    @property
-    def attrs(self) -> dict[str, Any]:
-        return {k: _text(v) if isinstance(v, (bytes, str)) else v for k, v in self._file.attrs.items()}
-
-    def close(self) -> None:
-        self._file.close()
-
-    def __enter__(self) -> "Dataset":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-def summary(path: str | Path, max_contact_error: float = 0.1, bins: int = 10) -> dict[str, Any]:
-    """What ``zoco dataset info`` shows: job counts by status, task and gait, success rate (done with
-    mean contact error <= `max_contact_error`, over all jobs that ran), contact-error histogram
-    (`bins` equal bins over [0, max]), cost spread, errors of failed jobs."""
-    with Dataset(path) as ds:
-        jobs = ds.jobs()
-    status = {s: sum(j["status"] == s for j in jobs) for s in ("done", "failed", "pending")}
-    done = [j for j in jobs if j["status"] == "done"]
-    errors = np.array([j["mean_contact_error"] for j in done])
-    costs = np.array([j["final_cost"] for j in done])
-    ran = status["done"] + status["failed"]
-    successes = int((errors <= max_contact_error).sum())
-    counts, edges = np.histogram(errors, bins=bins, range=(0.0, max(float(errors.max(initial=0.0)), 1e-9)))
-    tasks: dict[str, int] = {}
-    gaits: dict[str, int] = {}
-    for j in jobs:
-        tasks[j["task"]] = tasks.get(j["task"], 0) + 1
-        gaits[j["gait"]] = gaits.get(j["gait"], 0) + 1
-    return {
-        "path": str(path), "size_bytes": Path(path).stat().st_size, "jobs": len(jobs), "status": status,
-        "tasks": tasks, "gaits": gaits, "max_contact_error": max_contact_error, "successes": successes,
-        "success_rate": successes / ran if ran else float("nan"),
-        "contact_error": _spread(errors), "cost": _spread(costs),
-        "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
-        "failures": [(j["job_id"], j["error"]) for j in jobs if j["status"] == "failed"],
-    }
-
-
-def _spread(values: np.ndarray) -> dict[str, float]:
-    if not values.size:
-        return {"min": float("nan"), "median": float("nan"), "max": float("nan")}
-    return {"min": float(values.min()), "median": float(np.median(values)), "max": float(values.max())}
+    return version("zoco")

@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 import signal
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator, NoReturn
+from typing import NoReturn
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
-_stderr = Console(stderr=True)
+console = Console(stderr=True, soft_wrap=True)
+"""Where the command line writes messages (stderr; paths in them stay copyable)."""
 
 
 def fail(message: str) -> NoReturn:
     """Print `message` as an error, literally (brackets in it are not rich markup), and exit 2."""
-    _stderr.print(f"[bold red]error:[/] {escape(message)}", soft_wrap=True, highlight=False)
+    console.print(f"[bold red]error:[/] {escape(message)}", highlight=False)
     raise typer.Exit(2)
 
 

@@ -1,0 +1,55 @@
+"""What configs and plug-ins share: the strict settings base, and the robot-model and simulator choices.
+
+`ModelConfig` is the ``model:`` section of a config. The simulator's choices (integrator, friction
+cone) are the keys of `INTEGRATORS` and `CONES`, which map them onto MuJoCo's enums; which robot
+geoms collide (`collision`) is a name the robot defines (`zoco.robots.base.Robot.collision_sets`).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import mujoco
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
+               "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+               "rk4": mujoco.mjtIntegrator.mjINT_RK4}
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
+class Strict(BaseModel):
+    """A settings model that rejects unknown fields and checks assignments."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class ModelConfig(Strict):
+    """Robot model and simulator choices (measured; see docs/method.md)."""
+
+    collision: str = Field("feet_base", description="which robot geoms collide with the world: one of the "
+                           "robot's collision sets (Go2: feet_base, feet_base_calves, full)")
+    foot_condim: Literal[1, 3, 4, 6] = Field(3, description="contact dimensionality of the end-effectors")
+    foot_friction: float = Field(0.8, gt=0, description="sliding friction of the end-effectors")
+    timestep: float = Field(0.01, gt=0)
+    integrator: Literal[tuple(INTEGRATORS)] = "implicitfast"  # type: ignore[valid-type]
+    cone: Literal[tuple(CONES)] = "pyramidal"  # type: ignore[valid-type]
+    solver_iterations: int = Field(20, ge=1)
+    ls_iterations: int = Field(10, ge=1)
+
+
+def problems(err: ValidationError, alias: dict[str, str] | None = None) -> str:
+    """Each error as 'field.path: message'; a whole-model check's message names its fields itself.
+    `alias` renames sections (as the input named them) in both."""
+    return "; ".join(_problem(e, alias or {}) for e in err.errors())
+
+
+def _problem(error: dict, alias: dict[str, str]) -> str:
+    message = str(error["ctx"]["error"]) if error["type"] == "value_error" else error["msg"]
+    if not error["loc"]:
+        if error["type"] != "value_error":
+            return f"(top level): {message}"
+        head, dot, rest = message.partition(".")
+        return f"{alias[head]}.{rest}" if dot and head in alias else message
+    loc = [alias.get(str(error["loc"][0]), error["loc"][0]), *error["loc"][1:]]
+    return f"{'.'.join(map(str, loc))}: {message}"

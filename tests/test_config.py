@@ -1,0 +1,117 @@
+"""Configs: the optimizer section, zoco 0.1's layout still loading, and progress lines in logs."""
+
+import io
+import json
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+import zoco
+from zoco.cli import app
+from zoco.config import validate
+from zoco.outputs.progress import SolveProgress
+
+runner = CliRunner()
+
+V01_CONFIG = """\
+task: trot
+horizon: 200
+knots: 20
+seed: 0
+threads: null
+backend: auto
+v_des: [0.5, 0.0, 0.0]
+gait: {period: 0.5, duty: 0.6, offsets: [0.0, 0.5, 0.5, 0.0], stance_start: 0.2, stance_end: 0.0}
+plan_file: null
+warm_start: null
+scene_params: {}
+cem: {samples: 1024, iterations: 200, elite_fraction: 0.05, beta_mean: 0.99, beta_cov: 0.3, init_std: 0.15,
+      min_std: 0.01, include_mean: true, frozen_knots: 0}
+refine: {free_knots: 0, samples: 256, iterations: 100, init_std: 0.15, cost: {}}
+cost: {height: 5.0, orientation: 10.0, joints: 5.0, lin_vel: [5.0, 1.0, 1.0], ang_vel: 1.0, position: 0.0,
+       rest_on_arrival: false, terminal_position: 200.0, terminal_orientation: 20.0, terminal_joints: 10.0,
+       joint_vel: 0.01, ctrl: 0.01, contact: 7.5, forbidden: 0.0, forbidden_patches: [], running_scale: 1.0,
+       norm: squared}
+model: {collision: feet_base, foot_condim: 3, foot_friction: 0.8, timestep: 0.01, integrator: implicitfast,
+        cone: pyramidal, solver_iterations: 20, ls_iterations: 10}
+"""
+"""The config.yaml that zoco 0.1 saved with the paper trot (N 1024, K 200, seed 0)."""
+
+
+def test_a_zoco_01_config_is_todays_default_trot():
+    old = validate(yaml.safe_load(V01_CONFIG), "config.yaml")
+    assert old == zoco.get_task("trot").default_config()
+    assert old.optimizer == zoco.CEMConfig() and old.robot == "go2"
+
+
+def test_a_zoco_01_result_config_reruns(tmp_path):
+    (tmp_path / "config.yaml").write_text(V01_CONFIG)
+    result = runner.invoke(app, ["solve", "trot", "-c", str(tmp_path / "config.yaml"), "-n", "8", "-k", "1",
+                                 "--quiet", "-o", str(tmp_path / "again")])
+    assert result.exit_code == 0, result.output
+    saved = yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())
+    assert "cem" not in saved and saved["optimizer"]["name"] == "cem" and saved["optimizer"]["samples"] == 8
+
+
+def test_cem_changes_apply_to_the_cem_optimizer_and_conflicts_are_refused():
+    config = zoco.get_task("trot").default_config()
+    assert config.updated({"cem": {"samples": 64}}).optimizer.samples == 64
+    assert config.updated({"optimizer": {"elite_fraction": 0.1}}).optimizer.elite_fraction == 0.1
+    with pytest.raises(zoco.ConfigError, match=r"config: cem.samples: Input should be greater than or equal to 2; "
+                                               r"cem.elite_frac: Extra inputs are not permitted"):
+        config.updated({"cem": {"samples": -4, "elite_frac": 0.1}})
+    with pytest.raises(zoco.ConfigError, match="optimizer.elite_frac: Extra inputs are not permitted"):
+        config.updated({"optimizer": {"elite_frac": 0.1}})
+    with pytest.raises(zoco.ConfigError, match="cem: holds settings of the cem optimizer, but optimizer.name is 'x'"):
+        validate({"task": "trot", "optimizer": {"name": "x"}, "cem": {}}, "config")
+    with pytest.raises(zoco.ConfigError,
+                       match="config: optimizer: unknown optimizer 'mppi'; available optimizers: cem"):
+        config.updated({"optimizer": {"name": "mppi"}})
+
+
+def test_switching_the_optimizer_keeps_the_budget_and_drops_the_previous_settings():
+    from zoco.config import switched_optimizer
+
+    cem = zoco.get_task("gap").default_config().optimizer.model_dump()
+    switched = switched_optimizer(cem, "other")
+    assert switched == {"name": "other", "samples": 1024, "iterations": 1000, "init_std": 0.15, "frozen_knots": 0}
+    assert switched_optimizer(cem, "cem") is cem
+
+
+def test_a_config_saves_and_loads_to_the_same_config(tmp_path):
+    config = zoco.get_task("gap").default_config().updated({"optimizer": {"beta_cov": 0.5}, "seed": 4})
+    config.save(tmp_path / "c.yaml")
+    assert validate(yaml.safe_load((tmp_path / "c.yaml").read_text()), "c.yaml") == config
+
+
+def _record(iteration, elapsed):
+    return {"iteration": iteration, "best_cost": 100.0 - iteration, "mean_contact_error": 0.25, "elapsed_s": elapsed}
+
+
+def test_progress_in_a_log_is_plain_lines_with_time_left():
+    config = zoco.get_task("trot").default_config().updated({"optimizer": {"iterations": 4}})
+    log = io.StringIO()
+    progress = SolveProgress(config, stream=log, interval_s=0.0)
+    for k in range(4):
+        progress.update(_record(k, 2.0 * (k + 1)))
+    progress.close()
+    assert log.getvalue().splitlines() == [
+        f"trot: iteration {k + 1}/4  best cost {100.0 - k:.2f}  contact error 0.250  elapsed 0:00:0{2 * (k + 1)}  "
+        f"left 0:00:0{2 * (3 - k)}" for k in range(4)]
+    quiet = io.StringIO()
+    progress = SolveProgress(config, stream=quiet, interval_s=3600.0)
+    for k in range(4):
+        progress.update(_record(k, 1.0))
+    assert [line.split("  ")[0] for line in quiet.getvalue().splitlines()] == ["trot: iteration 1/4",
+                                                                              "trot: iteration 4/4"]
+
+
+def test_zoco_solve_prints_progress_lines_when_stdout_is_not_a_terminal(tmp_path):
+    result = runner.invoke(app, ["solve", "pronk", "-n", "8", "-k", "3", "--threads", "1", "-o", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.output.splitlines() if line.startswith("pronk: iteration")]
+    assert [line.split("  ")[0] for line in lines] == ["pronk: iteration 1/3", "pronk: iteration 3/3"]
+    assert json.loads((tmp_path / "metrics.json").read_text())["iterations"] == 3
+    assert np.load(tmp_path / "trajectory.npz")["qpos"].shape == (201, 19)
