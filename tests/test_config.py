@@ -41,9 +41,14 @@ model: {collision: feet_base, foot_condim: 3, foot_friction: 0.8, timestep: 0.01
 
 
 def test_a_zoco_01_config_is_todays_default_trot():
+    from zoco.batch.spec import job_id
+
     old = validate(yaml.safe_load(V01_CONFIG), "config.yaml")
-    assert old == zoco.get_task("trot").default_config()
+    today = zoco.get_task("trot").default_config()
     assert old.optimizer == zoco.CEMConfig() and old.robot == "go2"
+    assert old.model.collision == "feet_base" and today.model.collision is None  # the Go2's default set, named
+    assert old.updated({"model": {"collision": None}}) == today
+    assert job_id(old, None) == job_id(today, None)
 
 
 def test_a_zoco_01_result_config_reruns(tmp_path):

@@ -202,7 +202,8 @@ def test_plans_costs_and_results_follow_a_robot_with_two_end_effectors(robots, t
     assert metrics["mean_contact_error"] == metrics["contact_errors"] / 400
     four_feet = runner.invoke(app, ["solve", "trot", "--robot", "go2_front", *SMALL])  # the trot preset: 4 offsets
     assert four_feet.exit_code == 2
-    assert "gait needs one phase offset per foot ['FL', 'FR'], got 4" in four_feet.output
+    assert ("task 'trot': its gait has 4 phase offsets, one per foot, but robot 'go2_front' has 2 end-effectors "
+            "['FL', 'FR']; gait tasks for it: walk, hop") in four_feet.output
 
 
 def test_robot_errors_name_the_robot_and_the_element(robots, tmp_path):

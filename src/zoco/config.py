@@ -24,6 +24,7 @@ from zoco.files import read_data_file
 from zoco.optimizers.base import OptimizerConfig
 from zoco.optimizers.registry import DEFAULT as DEFAULT_OPTIMIZER
 from zoco.optimizers.registry import get_optimizer
+from zoco.robots.mjcf import is_robot_file
 from zoco.robots.registry import get_robot
 from zoco.rollout.registry import available_backends
 from zoco.settings import ModelConfig, Strict, problems
@@ -106,7 +107,8 @@ class SolveConfig(Strict):
     """Everything one solve needs."""
 
     task: str
-    robot: str = Field(DEFAULT_ROBOT, description="robot name (see `zoco robots`)")
+    robot: str = Field(DEFAULT_ROBOT, description="a robot's name (see `zoco robots`) or a robot file (.yaml; "
+                       "relative: to the config file's folder)")
     horizon: int = Field(200, ge=2, description="T, number of control steps")
     knots: int = Field(20, ge=2, description="s, spline knots per actuator")
     seed: int = 0
@@ -160,7 +162,7 @@ class SolveConfig(Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> SolveConfig:
-        get_robot(self.robot).check_collision_set(self.model.collision)
+        get_robot(self.robot).collision_set(self.model)
         if self.optimizer.frozen_knots >= self.knots:
             raise ValueError(f"optimizer.frozen_knots ({self.optimizer.frozen_knots}) must be below knots "
                              f"({self.knots}): nothing would be left to search")
@@ -223,8 +225,9 @@ def validate(data: Any, source: str) -> SolveConfig:
         raise ConfigError(f"{source}: {problems(err, {'optimizer': 'cem'} if legacy else None)}") from None
 
 
-PATH_FIELDS = ("plan_file", "warm_start")
-"""The config fields that name files; relative ones in a config file are relative to its folder."""
+PATH_FIELDS = ("plan_file", "warm_start", "robot")
+"""The config fields that name files (`robot` when it is a robot file); relative ones in a config file
+are relative to its folder."""
 
 
 def read_config_file(path: str | Path) -> dict[str, Any]:
@@ -238,6 +241,7 @@ def read_config_file(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: expected a mapping of config fields at the top level")
     folder = Path(path).parent
     for field in PATH_FIELDS:
-        if isinstance(data.get(field), str):
-            data[field] = str(folder / data[field])  # an absolute path stays as it is
+        value = data.get(field)
+        if isinstance(value, str) and (field != "robot" or is_robot_file(value)):
+            data[field] = str(folder / value)  # an absolute path stays as it is
     return data

@@ -1,8 +1,8 @@
 """Periodic gaits: a contact plan on one patch from a period, a duty factor and phase offsets.
 
 A gait has one phase offset per end-effector of the robot, in the robot's order. The presets in
-`GAITS` are quadruped gaits, offsets in the order front-left, front-right, rear-left, rear-right
-(the Go2's FL FR RL RR).
+`GAITS` are quadruped gaits (trot, pronk, bound: offsets in the order front-left, front-right,
+rear-left, rear-right, the Go2's FL FR RL RR) and biped gaits (walk, hop: left, right).
 """
 
 from __future__ import annotations
@@ -64,5 +64,10 @@ GAITS: dict[str, Gait] = {
     "pronk": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.0, 0.0, 0.0), stance_start=0.2),
     # Front pair, then rear pair.
     "bound": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.0, 0.5, 0.5), stance_start=0.2),
+    # Biped: left, right, alternating single support with 0.1 s of double support at each switch.
+    "walk": Gait(period=1.0, duty=0.6, offsets=(0.0, 0.5), stance_start=0.2),
+    # Biped: both feet together, 0.2 s flights.
+    "hop": Gait(period=0.5, duty=0.6, offsets=(0.0, 0.0), stance_start=0.2),
 }
-"""Quadruped gait presets (period, duty factor and initial stance chosen and measured, docs/method.md)."""
+"""Gait presets: the quadruped gaits' period, duty factor and initial stance were chosen and measured
+(docs/method.md); the biped gaits' are first choices (docs/robots.md)."""

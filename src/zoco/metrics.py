@@ -9,6 +9,9 @@ import numpy as np
 from zoco.result import SolveResult
 from zoco.robots.base import BASE_POS
 
+FALLEN = 0.7
+"""A trajectory `fell` when its base went below this share of the settled stance's height."""
+
 
 def summarize(result: SolveResult) -> dict[str, Any]:
     """Summary numbers of a solve (written to metrics.json), plus the task's own outcome numbers."""
@@ -27,6 +30,7 @@ def summarize(result: SolveResult) -> dict[str, Any]:
         "forward_distance_m": float(end[0] - start[0]),
         "final_height_m": float(end[2]),
         "min_height_m": float(traj["qpos"][:, 2].min()),
+        "fell": bool(traj["qpos"][:, 2].min() < FALLEN * p.stance.height),
         "final_cost": b.cost,
         "cost_terms": b.terms,
         "best_iteration": b.iteration,

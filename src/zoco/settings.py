@@ -7,7 +7,7 @@ geoms collide (`collision`) is a name the robot defines (`zoco.robots.base.Robot
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, Optional
 
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -27,8 +27,9 @@ class Strict(BaseModel):
 class ModelConfig(Strict):
     """Robot model and simulator choices (measured; see docs/method.md)."""
 
-    collision: str = Field("feet_base", description="which robot geoms collide with the world: one of the "
-                           "robot's collision sets (Go2: feet_base, feet_base_calves, full)")
+    collision: Optional[str] = Field(None, description="which robot geoms collide with the world: one of the "
+                                     "robot's collision sets (`zoco robots`); None: the robot's default (the "
+                                     "Go2's feet_base: its feet and trunk)")
     foot_condim: Literal[1, 3, 4, 6] = Field(3, description="contact dimensionality of the end-effectors")
     foot_friction: float = Field(0.8, gt=0, description="sliding friction of the end-effectors")
     timestep: float = Field(0.01, gt=0)

@@ -18,8 +18,9 @@ takes a list of lists (``gait.offsets: [[0, 0.5, 0.5, 0]]``). ``grid`` may also 
 mappings, whose jobs are concatenated. Values apply in this order: the task's defaults, ``base``,
 the grid; a ``gait`` preset replaces the whole gait before ``gait.*`` fields change it;
 ``optimizer.name`` goes before the other optimizer fields (switching keeps the budget and spread);
-``plan_file`` (relative to the spec's folder) replaces the gait. ``task`` may be a grid key too.
-``cem.*`` keys (zoco 0.1) are the cem optimizer's ``optimizer.*``.
+``plan_file`` (relative to the spec's folder) replaces the gait; a robot file (``robot``, relative
+to the spec's folder too) is named by its absolute path. ``task`` may be a grid key too. ``cem.*``
+keys (zoco 0.1) are the cem optimizer's ``optimizer.*``.
 
 A job's identity (`Job.job_id`) is a hash of its resolved config, with a plan file's content in
 place of its path, so rerunning a spec skips the jobs already in the dataset (`zoco.batch.run`).
@@ -46,6 +47,7 @@ from zoco.files import read_data_file
 from zoco.gaits import GAITS
 from zoco.outputs.dataset import Entry
 from zoco.plan import ContactPlan
+from zoco.robots.mjcf import is_robot_file
 from zoco.robots.registry import get_robot
 from zoco.scenes.compile import CompiledScene, build
 from zoco.settings import ModelConfig
@@ -185,6 +187,8 @@ def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: 
     # A gait preset replaces the whole gait and a new optimizer its settings: they go before fields that change them.
     for key, value in sorted(pairs, key=lambda kv: (kv[0] != "gait", kv[0] != "optimizer.name")):
         _assign(data, key, value, where)
+    if isinstance(data["robot"], str) and is_robot_file(data["robot"]):  # relative to the spec, as plan files
+        data["robot"] = str((base_dir / data["robot"]).resolve())
     try:
         config = validate(data, where)
     except ConfigError as err:  # name the fields as the spec does
@@ -273,14 +277,16 @@ def _gait(value: Any, current: dict[str, Any] | None, where: str) -> dict[str, A
 def job_id(config: SolveConfig, plan: dict[str, Any] | None) -> str:
     """16 hex digits of SHA-256 over the config (threads aside: they do not change the result), with
     the plan file's content `plan` in place of its path. A config that zoco 0.1 could express is
-    hashed in 0.1's layout (CEM's settings under ``cem``, the default robot unnamed), so that datasets
-    written by 0.1 resume without rerunning their jobs."""
+    hashed in 0.1's layout (CEM's settings under ``cem``, the default robot unnamed and its collision
+    set named), so that datasets written by 0.1 resume without rerunning their jobs."""
     data = config.model_dump(mode="json")
     del data["threads"]
     if plan is not None:
         data["plan_file"] = plan
     if data["robot"] == DEFAULT_ROBOT:
         del data["robot"]
+        if data["model"]["collision"] is None:
+            data["model"]["collision"] = get_robot(DEFAULT_ROBOT).collision_sets[0]
     if data["optimizer"]["name"] == "cem":
         data["cem"] = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]

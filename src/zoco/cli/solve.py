@@ -22,14 +22,14 @@ def list_tasks() -> None:
 
 
 def list_robots() -> None:
-    """List the robots (`--robot NAME`); a new one is a `zoco.robots.Robot` made known with
-    `zoco.register_robot` (docs/extending.md)."""
+    """List the robots (`--robot NAME`) and say how to add one."""
     from zoco.robots.registry import all_robots
 
     for name, robot in all_robots().items():
         typer.echo(f"{name:8s} {robot.description} (end-effectors {' '.join(robot.end_effectors)}; "
                    f"collision sets {', '.join(robot.collision_sets)})")
-    typer.echo("add one: subclass zoco.robots.Robot and call zoco.register_robot (docs/extending.md)")
+    typer.echo("add one: a robot file (YAML) for an MJCF model: --robot FILE (docs/robots.md; examples/robots/); "
+               "or subclass zoco.Robot and call zoco.register_robot (docs/extending.md)")
 
 
 def list_optimizers() -> None:
@@ -49,7 +49,7 @@ def solve(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="result directory [default: runs/TASK-seedS-TIME]"),
     config_file: Optional[Path] = typer.Option(None, "--config", "-c", help="YAML config (any subset of fields)"),
     optimizer: Optional[str] = typer.Option(None, "--optimizer", help="optimizer (see `zoco optimizers`)"),
-    robot: Optional[str] = typer.Option(None, "--robot", help="robot (see `zoco robots`)"),
+    robot: Optional[str] = typer.Option(None, "--robot", help="robot name (see `zoco robots`) or robot file (.yaml)"),
     threads: Optional[int] = typer.Option(None, "--threads", help="rollout threads [default: all cores]"),
     backend: Optional[str] = typer.Option(None, "--backend", help="rollout backend: cpu, mjx, warp or auto (a GPU "
                                           "backend if a GPU is present, else cpu)"),
@@ -63,7 +63,10 @@ def solve(
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
     from zoco.outputs.results import write_result
+    from zoco.robots.mjcf import is_robot_file
 
+    if robot is not None and is_robot_file(robot):
+        robot = str(Path(robot).resolve())  # the saved config re-runs from any directory
     overrides = {"samples": samples, "iterations": iterations, "robot": robot, "seed": seed, "threads": threads,
                  "backend": backend,
                  "plan_file": str(plan) if plan else None,  # saved as the copy beside the result, plan.yaml

@@ -31,6 +31,17 @@ _HALO_RADIUS = 0.05
 _GRID_SPACING = 0.25
 _GRID_REACH = 3.0
 _LOOKAT_BELOW_BASE = 0.08
+CAMERA_DISTANCE = 1.3
+_CAMERA_SIZE = 0.5
+"""Robots whose base stands higher than this above the ground get the camera farther away, in
+proportion (the distances above are the Go2's)."""
+
+
+def camera_scale(result: LoadedResult) -> float:
+    """How much farther the follow camera stands for this robot: its standing base height over
+    `_CAMERA_SIZE`, at least 1."""
+    scene, stance = result.problem.compiled.scene, result.problem.stance
+    return max(1.0, (stance.height - scene.patch(scene.start_patch).top_height()) / _CAMERA_SIZE)
 
 
 def frame_times(duration: float, fps: float) -> np.ndarray:
@@ -69,7 +80,7 @@ class Motion:
         self._realized = result.traj["realized_patch"]
         self._planned = result.traj["planned_patch"]
         self._lookat = _smoothed(self._qpos[:, BASE_POS], window=max(1, int(round(0.3 / self.dt))))
-        self._lookat[:, 2] -= _LOOKAT_BELOW_BASE
+        self._lookat[:, 2] -= _LOOKAT_BELOW_BASE * camera_scale(result)
 
     def state(self, t: float) -> FrameState:
         """The state at time `t` (s): positions interpolated linearly, the base quaternion
@@ -110,7 +121,7 @@ class Replay:
         self.renderer = Renderer(self.model, width, height, backend)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.camera.distance = 1.3
+        self.camera.distance = CAMERA_DISTANCE * camera_scale(result)
         self.camera.azimuth = 120.0
         self.camera.elevation = -25.0
 

@@ -24,7 +24,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from zoco.outputs.results import load_result
-from zoco.pictures.replay import Motion, Replay, add_foot_markers, add_patch_grids, frame_times
+from zoco.pictures.replay import (
+    CAMERA_DISTANCE,
+    Motion,
+    Replay,
+    add_foot_markers,
+    add_patch_grids,
+    camera_scale,
+    frame_times,
+)
 from zoco.pictures.templates import template
 from zoco.pictures.video import RenderOptions
 
@@ -176,7 +184,8 @@ def native(path: str | Path, speed: float = 1.0) -> None:
         with handle.lock():
             handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
             handle.cam.trackbodyid = result.problem.compiled.robot.base_body
-            handle.cam.distance, handle.cam.azimuth, handle.cam.elevation = 1.3, 120.0, -25.0
+            handle.cam.distance = CAMERA_DISTANCE * camera_scale(result)
+            handle.cam.azimuth, handle.cam.elevation = 120.0, -25.0
         start = time.perf_counter()
         while handle.is_running():
             t = ((time.perf_counter() - start) * speed) % result.duration

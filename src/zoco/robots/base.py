@@ -40,7 +40,8 @@ class Robot(abc.ABC):
         description: one line for ``zoco robots``.
         end_effectors: end-effector labels, in the order of every `(..., n_ee)` array and of a
             gait's phase offsets.
-        collision_sets: the names `ModelConfig.collision` may take, the first the default.
+        collision_sets: the names `ModelConfig.collision` may take, the first the default (every
+            robot has ``feet_base``: its end-effectors and its base collide with the world).
     """
 
     name: ClassVar[str]
@@ -74,11 +75,14 @@ class Robot(abc.ABC):
             elements.append((objtype, element))
         return elements
 
-    def check_collision_set(self, name: str) -> None:
-        """ValueError naming the choices unless `name` is one of `collision_sets`."""
+    def collision_set(self, model: ModelConfig) -> str:
+        """The collision set `model` asks for (None: the robot's default, the first); ValueError
+        naming the choices unless it is one of `collision_sets`."""
+        name = self.collision_sets[0] if model.collision is None else model.collision
         if name not in self.collision_sets:
             raise ValueError(f"model.collision: robot {self.name!r} has no collision set {name!r}; "
                              f"choose {', '.join(self.collision_sets)}")
+        return name
 
 
 @dataclass(frozen=True)
@@ -131,7 +135,7 @@ class RobotLayout:
             body = objtype == mujoco.mjtObj.mjOBJ_BODY
             ids.append(ee)
             is_body.append(body)
-            geoms.append(np.flatnonzero(model.geom_bodyid == ee) if body else np.array([ee]))
+            geoms.append(_touching_geoms(model, ee) if body else np.array([ee]))
             chain_end = ee if body else int(model.geom_bodyid[ee])
             roots.append(model.body_pos[_child_of(model, base, chain_end, f"{where}: end-effector {label!r}")].copy())
         home = np.asarray(robot.home_joints(), dtype=float)
@@ -152,10 +156,34 @@ class RobotLayout:
         return np.array([data.xpos[i] if body else data.geom_xpos[i] for i, body in zip(self.ee_ids, self.ee_is_body)])
 
     def lowest_ee_point(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
-        """The lowest world height any end-effector geom reaches (its bounding sphere's bottom;
-        exact for spheres)."""
-        geoms = np.concatenate(self.ee_geoms)
-        return float(np.min(data.geom_xpos[geoms, 2] - model.geom_rbound[geoms]))
+        """The lowest world height any end-effector geom reaches (exact for spheres, capsules,
+        cylinders, ellipsoids and boxes; a mesh's bounding box)."""
+        return min(_geom_bottom(model, data, int(g)) for g in np.concatenate(self.ee_geoms))
+
+
+def _touching_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """The geoms of `body` in contact pairs (those that collide), else all of them."""
+    geoms = np.flatnonzero(model.geom_bodyid == body)
+    paired = geoms[np.isin(geoms, model.pair_geom1) | np.isin(geoms, model.pair_geom2)]
+    return paired if paired.size else geoms
+
+
+def _geom_bottom(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
+    """The lowest world height of geom `g` in `data`'s pose."""
+    kind, size, z = model.geom_type[g], model.geom_size[g], data.geom_xpos[g, 2]
+    up = data.geom_xmat[g].reshape(3, 3)[2]  # the world z axis in the geom's frame
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return z - size[0]
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return z - abs(up[2]) * size[1] - size[0]
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return z - abs(up[2]) * size[1] - size[0] * np.sqrt(max(0.0, 1.0 - up[2] ** 2))
+    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return z - float(np.linalg.norm(up * size))
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return z - float(np.abs(up) @ size)
+    center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]  # a mesh: its local bounding box
+    return z + float(up @ center) - float(np.abs(up) @ half)
 
 
 def _child_of(model: mujoco.MjModel, base: int, body: int, where: str) -> int:

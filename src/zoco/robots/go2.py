@@ -42,9 +42,9 @@ class Go2(Robot):
 
     def add_to(self, spec: mujoco.MjSpec, model: ModelConfig, visual: bool = False) -> None:
         """The trunk body 'base' (free joint 'root', at the home height) with four legs and 12 servos."""
-        self.check_collision_set(model.collision)
-        full = model.collision == "full"
-        calves = model.collision in ("full", "feet_base_calves")
+        collision = self.collision_set(model)
+        full = collision == "full"
+        calves = collision in ("full", "feet_base_calves")
         base = spec.worldbody.add_body(name="base", pos=(0, 0, c.HOME_HEIGHT))
         _set_inertial(base, c.BASE_INERTIAL)
         base.add_freejoint(name="root")

@@ -1,10 +1,11 @@
-"""The robots zoco knows by name: the built-in Go2, and any registered with `register_robot`."""
+"""The robots zoco knows: the built-in Go2, any registered with `register_robot`, and robot files."""
 
 from __future__ import annotations
 
 from zoco.plugins import Registry
 from zoco.robots.base import Robot
 from zoco.robots.go2 import Go2
+from zoco.robots.mjcf import is_robot_file, load_robot_file
 
 ROBOTS: Registry[Robot] = Registry("robot", {"go2": Go2()})
 
@@ -22,4 +23,5 @@ def all_robots() -> dict[str, Robot]:
 
 
 def get_robot(name: str) -> Robot:
-    return ROBOTS.get(name)
+    """A registered robot by name, or the robot of a robot file (a path ending in .yaml or .yml)."""
+    return load_robot_file(name) if is_robot_file(name) else ROBOTS.get(name)

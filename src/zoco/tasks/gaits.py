@@ -1,23 +1,27 @@
-"""The gait tasks (paper Section IV-B): a periodic gait preset on flat ground."""
+"""The gait tasks: a periodic gait preset on flat ground (the paper's Section IV-B for quadrupeds;
+walk and hop for robots with two feet)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from zoco.config import GaitConfig, SolveConfig
-from zoco.errors import ConfigError
+from zoco.errors import ConfigError, PlanError
 from zoco.gaits import GAITS
+from zoco.plan import ContactPlan
 from zoco.scenes.base import Scene, flat_scene
+from zoco.scenes.compile import CompiledScene
 from zoco.tasks.base import Task
 
 
 @dataclass(frozen=True)
 class GaitTask(Task):
-    """A gait preset of `zoco.gaits.GAITS` (named as the task) on the flat scene, the paper's
-    settings (N 1024, K 200, v_des 0.5 m/s)."""
+    """A gait preset of `zoco.gaits.GAITS` (named as the task) on the flat scene, at the paper's
+    budget (N 1024, K 200) and `v_des`."""
 
     name: str
     description: str = ""
+    v_des: tuple[float, float, float] = (0.5, 0.0, 0.0)
 
     def scene(self, params: dict[str, float]) -> Scene:
         if params:
@@ -25,11 +29,24 @@ class GaitTask(Task):
         return flat_scene()
 
     def default_config(self) -> SolveConfig:
-        return SolveConfig(task=self.name, gait=GaitConfig.of(GAITS[self.name]))
+        return SolveConfig(task=self.name, gait=GaitConfig.of(GAITS[self.name]), v_des=self.v_des)
+
+    def contact_plan(self, config: SolveConfig, compiled: CompiledScene) -> ContactPlan:
+        """The gait's plan; a gait whose offsets do not match the robot's end-effectors is refused
+        with the gait tasks that fit it."""
+        robot, gait = compiled.robot, config.gait
+        if config.plan_file is None and gait is not None and len(gait.offsets) != len(robot.end_effectors):
+            fit = [n for n, g in GAITS.items() if len(g.offsets) == len(robot.end_effectors)]
+            raise PlanError(f"task {self.name!r}: its gait has {len(gait.offsets)} phase offsets, one per foot, but "
+                            f"robot {robot.name!r} has {len(robot.end_effectors)} end-effectors "
+                            f"{list(robot.end_effectors)}; gait tasks for it: {', '.join(fit) or 'none'}")
+        return super().contact_plan(config, compiled)
 
 
 GAIT_TASKS = (
     GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s"),
     GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
     GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
+    GaitTask("walk", "flat ground, two feet alternate with double support, v_des = 0.5 m/s (a biped)"),
+    GaitTask("hop", "flat ground, two feet together, in place (a biped)", v_des=(0.0, 0.0, 0.0)),
 )
