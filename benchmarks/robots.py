@@ -2,23 +2,30 @@
 
 For every robot: its task's problem is built, then rollouts of N samples x T steps of the stance's
 servo targets plus noise run on the CPU backend; the robots alternate, and each number is the
-median over the rounds. Also prints each rollout model's size.
+median over the rounds. Also prints each rollout model's size. `go2-mjcf` is the built-in Go2
+written to MJCF (`MjSpec.to_xml`) and read back through a robot file: the same model, the same speed.
 
-    python benchmarks/robots.py [--robots go2 examples/robots/barkour.yaml ...] [-n 256] [--rounds 3]
+    python benchmarks/robots.py [--robots go2 go2-mjcf examples/robots/barkour.yaml ...] [-n 256] [--rounds 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
+import yaml
 
 import zoco
+from zoco.robots.go2 import Go2
+from zoco.robots.go2_constants import FEET, HOME_JOINTS
 from zoco.rollout import create_backend
 from zoco.rollout.base import default_threads
+from zoco.settings import ModelConfig
 
 EXAMPLES = Path(__file__).parents[1] / "examples" / "robots"
 
@@ -27,16 +34,29 @@ def problem(robot: str, task: str) -> zoco.Problem:
     return zoco.build_problem(zoco.get_task(task).default_config().updated({"robot": robot}))
 
 
+def go2_robot_file(folder: Path) -> str:
+    """The built-in Go2 as an MJCF file and a robot file for it, in `folder`."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    Go2().add_to(spec, ModelConfig())
+    (folder / "go2.xml").write_text(spec.to_xml())
+    (folder / "go2_mjcf.yaml").write_text(yaml.safe_dump({"mjcf": "go2.xml", "end_effectors": {f: f for f in FEET},
+                                                          "home": HOME_JOINTS.tolist()}))
+    return str(folder / "go2_mjcf.yaml")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--robots", nargs="+", default=["go2", str(EXAMPLES / "barkour.yaml"),
+    parser.add_argument("--robots", nargs="+", default=["go2", "go2-mjcf", str(EXAMPLES / "barkour.yaml"),
                                                         str(EXAMPLES / "humanoid.yaml")])
     parser.add_argument("-n", "--samples", type=int, default=256)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=default_threads())
     args = parser.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="zoco-go2-mjcf-"))
+    robots = [go2_robot_file(folder) if r == "go2-mjcf" else r for r in args.robots]
     problems = {robot: problem(robot, "trot" if len(zoco.get_robot(robot).end_effectors) == 4 else "walk")
-                for robot in args.robots}
+                for robot in robots}
     rng = np.random.default_rng(0)
     times: dict[str, list[float]] = {robot: [] for robot in problems}
     backends = {robot: create_backend("cpu", p.compiled, p.stance, p.config.horizon, args.threads)

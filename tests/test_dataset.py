@@ -14,8 +14,9 @@ from zoco.batch.parts import read_part, write_part
 from zoco.cli import app
 from zoco.config import SolveConfig
 from zoco.gaits import GAITS
-from zoco.outputs.dataset import ARRAYS, DatasetWriter, Entry, history_table
+from zoco.outputs.dataset import ARRAYS, Entry, history_table
 from zoco.outputs.dataset_reader import Dataset, summary
+from zoco.outputs.dataset_writer import DatasetWriter
 from zoco.plan import ContactPlan
 from zoco.robots.go2_constants import FEET
 

@@ -8,20 +8,21 @@ from typing import Any
 from zoco import solver
 from zoco.config import SolveConfig
 from zoco.outputs.progress import SolveProgress
-from zoco.outputs.results import write_result
+from zoco.outputs.results import check_out, write_result
 from zoco.problem import build_problem
 from zoco.result import SolveResult
 from zoco.tasks.registry import get_task
 
 
 def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | Path | None = None,
-          progress: bool = True, **overrides: Any) -> SolveResult:
+          progress: bool = True, force: bool = False, **overrides: Any) -> SolveResult:
     """Solve `task` in one call (the Python API of ``zoco solve``).
 
     Args:
         task: task name (ignored when `config` is given).
         config: a full config; defaults to the task's.
         out: result directory to write (config, plan, arrays, metrics, figures); None writes nothing.
+            Checked before the solve: an existing result there is replaced only with `force`.
         progress: show progress (a bar on a terminal, plain lines elsewhere).
         **overrides: shortcuts `samples`, `iterations`, `optimizer` (a name), `seed`, `threads`,
             `backend`, `robot`, or any top-level `SolveConfig` field.
@@ -30,6 +31,8 @@ def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | P
         >>> result = zoco.solve("trot", samples=64, iterations=3, out="runs/quick")
     """
     config = apply_overrides(config or get_task(task).default_config(), overrides)
+    if out is not None:
+        check_out(Path(out), force)
     problem = build_problem(config)
     display = SolveProgress(config) if progress else None
     try:
@@ -38,7 +41,7 @@ def solve(task: str = "trot", *, config: SolveConfig | None = None, out: str | P
         if display:
             display.close()
     if out is not None:
-        write_result(result, Path(out))
+        write_result(result, Path(out), force)
     return result
 
 

@@ -24,6 +24,7 @@ from zoco.files import read_data_file
 from zoco.optimizers.base import OptimizerConfig
 from zoco.optimizers.registry import DEFAULT as DEFAULT_OPTIMIZER
 from zoco.optimizers.registry import get_optimizer
+from zoco.plan import MAX_HORIZON
 from zoco.robots.mjcf import is_robot_file
 from zoco.robots.registry import get_robot
 from zoco.rollout.registry import available_backends
@@ -109,9 +110,9 @@ class SolveConfig(Strict):
     task: str
     robot: str = Field(DEFAULT_ROBOT, description="a robot's name (see `zoco robots`) or a robot file (.yaml; "
                        "relative: to the config file's folder)")
-    horizon: int = Field(200, ge=2, description="T, number of control steps")
+    horizon: int = Field(200, ge=2, le=MAX_HORIZON, description="T, number of control steps")
     knots: int = Field(20, ge=2, description="s, spline knots per actuator")
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="seeds numpy's random generator: one seed, one run")
     threads: Optional[int] = Field(None, ge=1, description="rollout threads; None: all cores")
     backend: str = Field("auto", description="cpu, mjx, warp, or auto: a GPU backend if a GPU is present, else cpu")
     v_des: Vec3 = (0.5, 0.0, 0.0)

@@ -24,6 +24,7 @@ segment has ``contact: false`` and no patch. Segments of an end-effector must co
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,9 +34,11 @@ import numpy as np
 import yaml
 
 from zoco.errors import PlanError
-from zoco.files import read_data_file
+from zoco.files import read_data_file, short
 
 NO_CONTACT = -1
+MAX_HORIZON = 100_000
+"""The longest plan (and solver horizon) zoco takes: 1000 s at 0.01 s steps."""
 
 
 def segments(values: np.ndarray) -> list[tuple[int, int, int]]:
@@ -151,11 +154,12 @@ class ContactPlan:
         if extra:
             raise PlanError(f"{source}: unknown key(s) {extra}")
         horizon = data["horizon"]
-        if not isinstance(horizon, int) or horizon <= 0:
-            raise PlanError(f"{source}: horizon must be a positive integer, got {horizon!r}")
+        if not isinstance(horizon, int) or isinstance(horizon, bool) or not 0 < horizon <= MAX_HORIZON:
+            raise PlanError(f"{source}: horizon must be a positive integer of at most {MAX_HORIZON}, "
+                            f"got {short(horizon)}")
         dt = data.get("dt", 0.01)
-        if not isinstance(dt, (int, float)) or dt <= 0:
-            raise PlanError(f"{source}: dt must be a positive number, got {dt!r}")
+        if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not (math.isfinite(dt) and dt > 0):
+            raise PlanError(f"{source}: dt must be a positive finite number, got {short(dt)}")
         feet = data["feet"]
         names = tuple(end_effectors) if end_effectors is not None else tuple(feet) if isinstance(feet, dict) else ()
         if not isinstance(feet, dict) or not feet:
@@ -167,6 +171,8 @@ class ContactPlan:
             raise PlanError(f"{source}: feet must be exactly {list(names)}; "
                             f"unknown {unknown_feet}, missing {missing_feet}")
         declared = data.get("patches")
+        if declared is not None and not (isinstance(declared, list) and all(isinstance(p, str) for p in declared)):
+            raise PlanError(f"{source}: patches must be a list of patch names, got {short(declared)}")
         patch_names: list[str] = list(declared) if declared is not None else []
         patch = np.full((horizon, len(names)), NO_CONTACT, dtype=np.int64)
         for i, foot in enumerate(names):
@@ -205,9 +211,9 @@ def _foot_column(segment_list: Any, where: str, horizon: int, patch_names: list[
         if contact and name is None:
             raise PlanError(f"{at}: a contact segment needs a patch")
         if contact and not isinstance(name, str):
-            raise PlanError(f"{at}: patch must be a patch's name, got {name!r}")
+            raise PlanError(f"{at}: patch must be a patch's name, got {short(name)}")
         if not contact and name is not None:
-            raise PlanError(f"{at}: patch {name!r} given on a swing (contact: false) segment")
+            raise PlanError(f"{at}: patch {short(name)} given on a swing (contact: false) segment")
         if covered[start:stop].any():
             raise PlanError(f"{at}: overlaps an earlier segment at step {start + int(np.argmax(covered[start:stop]))}")
         covered[start:stop] = True

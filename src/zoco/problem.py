@@ -7,13 +7,14 @@ from the settled stance.
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from zoco import cost
+from zoco import cost, manifest
 from zoco import stance as stances
 from zoco.config import CostConfig, RefineConfig, SolveConfig
 from zoco.errors import ConfigError
@@ -98,12 +99,18 @@ def warm_start_knots(source: str | Path, shape: tuple[int, int]) -> np.ndarray:
     """The normalized knots `(s, nu)` of the best trajectory in a result directory (or its
     trajectory.npz), checked against `shape`; ConfigError naming `warm_start` otherwise."""
     path = Path(source)
-    path = path / "trajectory.npz" if path.is_dir() else path
+    if path.is_dir():
+        try:
+            manifest.verify(path)
+        except ValueError as err:
+            raise ConfigError(f"warm_start: cannot read the knots of a zoco result from {path}: {err}") from None
+        path = path / "trajectory.npz"
     try:
-        with np.load(path) as saved:
+        with np.load(path, allow_pickle=False) as saved:
             knots = saved["knots_normalized"]
-    except (OSError, KeyError, ValueError) as err:
-        raise ConfigError(f"warm_start: cannot read the knots of a zoco result from {path} ({err})") from None
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as err:
+        raise ConfigError(f"warm_start: cannot read the knots of a zoco result from {path} "
+                          f"({str(err)[:200]})") from None
     if knots.shape != shape:
         raise ConfigError(f"warm_start: {path} holds knots of shape {knots.shape} (knots x actuators); "
                           f"this config needs {shape}")

@@ -19,9 +19,9 @@ CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCon
 
 
 class Strict(BaseModel):
-    """A settings model that rejects unknown fields and checks assignments."""
+    """A settings model that rejects unknown fields, NaN and infinite numbers, and checks assignments."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class ModelConfig(Strict):

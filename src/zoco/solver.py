@@ -4,12 +4,14 @@ the cost scores them, the optimizer updates; the best sample ever seen is the re
 from __future__ import annotations
 
 import functools
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from zoco import cost
@@ -54,6 +56,7 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
     cost is under that cost. Ctrl-C stops after the current iteration's rollouts and returns the
     best result so far (with `interrupted` set; an interrupted first phase skips the second)."""
     config = problem.config
+    check_memory(problem)
     own_backend = backend is None
     if own_backend:
         backend = create_backend(config.backend, problem.compiled, problem.stance, config.horizon, config.threads)
@@ -76,6 +79,38 @@ def run(problem: Problem, backend: RolloutBackend | None = None,
                        time.perf_counter() - start, stage_time, sum(phase.iterations_done for phase in phases),
                        phases[-1].interrupted, backend.describe(), [phase.summary() for phase in phases],
                        [phase.wall_time_s for phase in phases])
+
+
+MEMORY_SHARE = "ZOCO_MEMORY_SHARE"
+"""The environment variable of the share of available memory a solve may plan to use (default 0.8)."""
+
+
+def check_memory(problem: Problem) -> None:
+    """MemoryError, with the estimate, when the solve's largest arrays would not fit: per sample,
+    the rollout buffers (states, sensor values, controls: T + 1 rows each), the knots and the cost's
+    temporaries, for the larger of the two phases' N."""
+    config, model = problem.config, problem.model
+    n = max(config.optimizer.samples, config.refine.samples if config.refine.free_knots else 0)
+    state = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    per_sample = 8 * ((config.horizon + 1) * (state + model.nsensordata + model.nu + 3 * (model.nq + model.nv))
+                      + config.knots * model.nu)
+    need = n * per_sample
+    share = float(os.environ.get(MEMORY_SHARE, "0.8"))
+    available = _available_memory()
+    if available is not None and need > share * available:
+        raise MemoryError(f"the solve would need about {need / 1e9:,.1f} GB of memory (N={n} samples of T="
+                          f"{config.horizon} steps, {per_sample / 1e6:.2f} MB each); {available / 1e9:.1f} GB are "
+                          f"available and a solve plans to use at most {share:.0%} of it ({MEMORY_SHARE}): fewer "
+                          "samples or a shorter horizon")
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to new allocations (Linux's MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            return next(int(line.split()[1]) * 1024 for line in f if line.startswith("MemAvailable:"))
+    except (OSError, StopIteration, ValueError):
+        return None
 
 
 @dataclass

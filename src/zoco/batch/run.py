@@ -2,7 +2,7 @@
 
 `run_batch` expands nothing itself (see `zoco.batch.spec`); it starts an executor
 (`zoco.batch.executors`), commits each finished job to the dataset through the single writer
-(`zoco.outputs.dataset.DatasetWriter`) and reports progress. Resuming is rerunning: jobs already in
+(`zoco.outputs.dataset_writer.DatasetWriter`) and reports progress. Resuming is rerunning: jobs already in
 the dataset are skipped, parts left by an interruption are committed first.
 """
 
@@ -24,7 +24,8 @@ from zoco.batch.executors import JobFunction, LocalPool, Pool, RayPool
 from zoco.batch.parts import parts_dir, read_part
 from zoco.batch.spec import BatchSpec, Job, load_spec
 from zoco.metrics import summarize
-from zoco.outputs.dataset import ARRAYS, DatasetWriter, Entry, history_table
+from zoco.outputs.dataset import ARRAYS, Entry, history_table
+from zoco.outputs.dataset_writer import DatasetWriter
 from zoco.plan import ContactPlan
 from zoco.problem import build_problem
 from zoco.rollout.base import default_threads
@@ -133,6 +134,7 @@ def run_batch(spec: BatchSpec | str | Path, out: str | Path, *, workers: int | N
     Ctrl-C stops the workers and raises KeyboardInterrupt; finished jobs are kept in the dataset.
     """
     spec = spec if isinstance(spec, BatchSpec) else load_spec(spec)
+    out = Path(out).resolve()  # one lock and one parts folder whatever path or link names the dataset
     parts = parts_dir(out)
     parts.mkdir(parents=True, exist_ok=True)
     lock = _lock(parts, out)

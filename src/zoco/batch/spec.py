@@ -31,6 +31,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import socket
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -38,12 +39,12 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
+from zoco.batch.grid import MAX_JOBS, choices
 from zoco.config import DEFAULT_ROBOT, GaitConfig, SolveConfig, switched_optimizer, validate
 from zoco.errors import ConfigError, PlanError
-from zoco.files import read_data_file
+from zoco.files import read_data_file, short
 from zoco.gaits import GAITS
 from zoco.outputs.dataset import Entry
 from zoco.plan import ContactPlan
@@ -118,12 +119,18 @@ def parse_spec(data: Any, base_dir: str | Path = ".", text: str = "", default_na
     grids = [grids] if isinstance(grids, dict) else grids
     if not isinstance(grids, list) or not all(isinstance(g, dict) for g in grids):
         raise ConfigError("spec grid: expected a mapping of keys to values, or a list of such mappings")
+    bad = [key for mapping in (base, *grids) for key in mapping if not isinstance(key, str)]
+    if bad:
+        raise ConfigError(f"spec: grid keys must be config field names, got {short(bad[0])}")
     base_pairs = list(_flatten(base))
     jobs: list[Job] = []
     seen: set[str] = set()
     duplicates = 0
     for grid in grids:
-        axes = [(key, _choices(key, raw)) for key, raw in grid.items()]
+        axes = [(key, choices(key, raw)) for key, raw in grid.items()]
+        size = math.prod(len(values) for _, values in axes)
+        if len(jobs) + size > MAX_JOBS:
+            raise ConfigError(f"spec grid: {size:,} combinations, more than {MAX_JOBS:,} jobs")
         for combo in product(*(values for _, values in axes)):
             params = {key: value for (key, _), value in zip(axes, combo)}
             job = _make_job(len(jobs), data.get("task"), base_pairs, params, Path(base_dir))
@@ -144,36 +151,6 @@ def _flatten(mapping: dict[str, Any], prefix: str = "") -> Iterator[tuple[str, A
             yield from _flatten(value, path + ".")
         else:
             yield path, value
-
-
-def _choices(key: str, raw: Any) -> list[Any]:
-    if isinstance(raw, dict) and len(raw) == 1 and next(iter(raw)) in ("range", "linspace"):
-        kind, args = next(iter(raw.items()))
-        args = args if isinstance(args, list) else [args]
-        if not args or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args):
-            raise ConfigError(f"spec grid {key!r}: {kind} takes numbers, got {args!r}")
-        if kind == "linspace":
-            if len(args) != 3 or not isinstance(args[2], int) or args[2] < 1:
-                raise ConfigError(f"spec grid {key!r}: linspace takes [first, last, count]")
-            values = [round(float(v), 12) for v in np.linspace(*args)]
-        else:
-            if len(args) > 3:
-                raise ConfigError(f"spec grid {key!r}: range takes N, [start, stop] or [start, stop, step]")
-            start, stop, step = ([0, *args, 1] if len(args) == 1 else [*args, 1])[:3]
-            if step == 0:
-                raise ConfigError(f"spec grid {key!r}: range step must not be 0")
-            if all(isinstance(a, int) for a in (start, stop, step)):
-                values = list(range(start, stop, step))
-            else:
-                count = max(0, int(np.ceil((stop - start) / step - 1e-9)))
-                values = [round(start + i * step, 12) for i in range(count)]
-    elif isinstance(raw, list):
-        values = raw
-    else:
-        values = [raw]
-    if not values:
-        raise ConfigError(f"spec grid {key!r}: no values")
-    return values
 
 
 def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: dict[str, Any],
@@ -261,10 +238,10 @@ def _gait(value: Any, current: dict[str, Any] | None, where: str) -> dict[str, A
         changes = dict(value)
         preset = changes.pop("preset", None)
     else:
-        raise ConfigError(f"{where}: gait must be a preset name or a mapping, got {value!r}")
+        raise ConfigError(f"{where}: gait must be a preset name or a mapping, got {short(value)}")
     if preset is not None:
-        if preset not in GAITS:
-            raise ConfigError(f"{where}: unknown gait preset {preset!r}; presets: {', '.join(GAITS)}")
+        if not isinstance(preset, str) or preset not in GAITS:
+            raise ConfigError(f"{where}: unknown gait preset {short(preset)}; presets: {', '.join(GAITS)}")
         gait = GaitConfig.of(GAITS[preset]).model_dump(mode="json")
     elif current is not None:
         gait = dict(current)

@@ -58,30 +58,38 @@ def solve(
                                               help="result directory whose best knots start the optimizer's mean"),
     contact_implicit: bool = typer.Option(False, "--contact-implicit",
                                           help="the task's contact-implicit baseline (gap: w_C = 0, w_floor = 7.5)"),
+    force: bool = typer.Option(False, "--force", help="replace the result at --out (its renders too)"),
+    no_refine: bool = typer.Option(False, "--no-refine", help="no second phase (refine.free_knots 0)"),
+    refine_samples: Optional[int] = typer.Option(None, "--refine-samples", help="N of the second phase"),
+    refine_iterations: Optional[int] = typer.Option(None, "--refine-iterations", help="K of the second phase"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
     render_after: bool = typer.Option(False, "--render", help="then render video, snapshots and convergence plot"),
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
-    from zoco.outputs.results import write_result
+    from zoco.outputs.results import check_out, write_result
     from zoco.robots.mjcf import is_robot_file
 
     if robot is not None and is_robot_file(robot):
         robot = str(Path(robot).resolve())  # the saved config re-runs from any directory
     overrides = {"samples": samples, "iterations": iterations, "robot": robot, "seed": seed, "threads": threads,
-                 "backend": backend,
-                 "plan_file": str(plan) if plan else None,  # saved as the copy beside the result, plan.yaml
+                 "backend": backend, "plan_file": str(plan) if plan else None,  # saved as plan.yaml beside the result
                  # absolute, so the config saved with the result re-runs from any directory
-                 "warm_start": str(warm_start.resolve()) if warm_start else None}
+                 "warm_start": str(warm_start.resolve()) if warm_start else None,
+                 "refine": _refine_overrides(no_refine, refine_samples, refine_iterations)}
     problem, backend_choice = _problem(task, config_file, optimizer, contact_implicit, overrides)
     config = problem.config
     variant = "-implicit" if contact_implicit else ""
     out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    try:
+        check_out(out, force)  # before the solve, not after it
+    except ValueError as err:
+        fail(str(err))
     o = config.optimizer
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     console.print(f"[bold]{escape(task)}[/]: {o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} "
                   f"robot={escape(config.robot)} backend={backend_choice} -> {escape(str(out))}")
     result = _run(problem, quiet)
-    summary = write_result(result, out)
+    summary = write_result(result, out, force)
     console.print(f"mean contact error {summary['mean_contact_error']:.3f}  distance {summary['distance_m']:.2f} m  "
                   f"cost {summary['final_cost']:.1f}  {summary['wall_time_s']:.1f} s  "
                   f"{summary['rollouts_per_second']:.0f} rollouts/s")
@@ -95,6 +103,11 @@ def solve(
         raise typer.Exit(130)
 
 
+def _refine_overrides(no_refine: bool, samples: int | None, iterations: int | None) -> dict | None:
+    changes = {"free_knots": 0 if no_refine else None, "samples": samples, "iterations": iterations}
+    return {k: v for k, v in changes.items() if v is not None} or None
+
+
 def _problem(task: str, config_file: Path | None, optimizer: str | None, contact_implicit: bool,
              overrides: dict) -> tuple:
     """The problem of the task's defaults, the config file and the options (in that order; the
@@ -102,6 +115,7 @@ def _problem(task: str, config_file: Path | None, optimizer: str | None, contact
     from zoco.api import apply_overrides
     from zoco.problem import build_problem
     from zoco.rollout.registry import resolve_backend
+    from zoco.solver import check_memory
     from zoco.tasks.registry import get_task
 
     try:
@@ -114,8 +128,9 @@ def _problem(task: str, config_file: Path | None, optimizer: str | None, contact
         if contact_implicit:
             config = task_.contact_implicit_config(config)
         problem = build_problem(apply_overrides(config, overrides))
+        check_memory(problem)
         return problem, resolve_backend(problem.config.backend)[1]  # what auto picked; missing extras fail here
-    except (ConfigError, PlanError, ValueError) as err:
+    except (ConfigError, PlanError, ValueError, MemoryError) as err:
         fail(str(err))
 
 

@@ -64,10 +64,16 @@ class Dataset:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
+        if not self.path.is_file() or not h5py.is_hdf5(self.path):
+            raise ValueError(f"{self.path} is not a zoco dataset (not an HDF5 file)")
         self._file = open_file(self.path, "r")
         if self._file.attrs.get("format") != FORMAT:
             self._file.close()
             raise ValueError(f"{self.path} is not a zoco dataset")
+        if "jobs" not in self._file or "trajectories" not in self._file:
+            self._file.close()
+            raise ValueError(f"{self.path} has no jobs table or trajectories group: a damaged zoco dataset "
+                             "(a batch run on it moves it aside and starts a new one)")
         self._rows = self._file["jobs"][:]
         groups = self._file["trajectories"]
         self.ids: list[str] = [j for j in (decoded(r["job_id"]) for r in self._rows) if j in groups]

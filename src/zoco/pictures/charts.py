@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from zoco.files import replacing
 from zoco.plan import NO_CONTACT, segments
 
 _GREY_PLANNED = (0.82, 0.82, 0.82, 1.0)
@@ -52,7 +53,8 @@ def contact_chart(planned: np.ndarray, realized: np.ndarray, end_effectors, patc
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(path)
+    with replacing(path) as tmp:
+        fig.savefig(tmp)
     plt.close(fig)
 
 
@@ -90,5 +92,6 @@ def write_convergence(history: list[dict[str, float]], path: Path, title: str = 
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path)
+    with replacing(path) as tmp:
+        fig.savefig(tmp)
     plt.close(fig)

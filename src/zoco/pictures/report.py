@@ -12,6 +12,8 @@ from pathlib import Path
 import yaml
 
 from zoco.config import SolveConfig, validate
+from zoco.files import replacing
+from zoco.manifest import verify
 from zoco.pictures.replay import LEGEND
 from zoco.pictures.templates import template
 from zoco.pictures.video import render_result
@@ -48,12 +50,12 @@ def write_report(path: str | Path, render_missing: bool = True, log: Callable[[s
             (raises `RenderingUnavailable` where no GL backend works); else embed what exists.
     """
     path = Path(path)
-    if not (path / "config.yaml").is_file():
-        raise FileNotFoundError(f"{path} is not a result directory: missing config.yaml")
+    verify(path)
     if render_missing and not all((path / name).is_file() for name in RENDERED):
         render_result(path, video=not (path / VIDEO).is_file(), log=log)
     out = path / "report.html"
-    out.write_text(report_html(path))
+    with replacing(out) as tmp:
+        tmp.write_text(report_html(path))
     return out
 
 

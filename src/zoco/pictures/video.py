@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from zoco.files import replacing
 from zoco.outputs.results import load_result
 from zoco.pictures.charts import write_convergence
 from zoco.pictures.gl import choose_gl_backend
@@ -78,16 +79,17 @@ def write_video(replay: Replay, path: Path, fps: float = 30.0) -> dict[str, floa
     times = frame_times(replay.result.duration, fps)
     start = time.perf_counter()
     drawing = 0.0
-    writer = imageio.get_writer(path, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
-                                quality=7, macro_block_size=2, ffmpeg_log_level="error")
-    try:
-        for t in times:
-            t0 = time.perf_counter()
-            frame = replay.frame(float(t))
-            drawing += time.perf_counter() - t0
-            writer.append_data(annotate(frame, f"t = {t:.2f} s", LEGEND))
-    finally:
-        writer.close()
+    with replacing(path) as tmp:
+        writer = imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                    quality=7, macro_block_size=2, ffmpeg_log_level="error")
+        try:
+            for t in times:
+                t0 = time.perf_counter()
+                frame = replay.frame(float(t))
+                drawing += time.perf_counter() - t0
+                writer.append_data(annotate(frame, f"t = {t:.2f} s", LEGEND))
+        finally:
+            writer.close()
     return {"frames": len(times), "render_ms_per_frame": 1e3 * drawing / len(times),
             "total_s": time.perf_counter() - start}
 
@@ -114,7 +116,8 @@ def write_snapshots(replay: Replay, path: Path, k: int = 6, title: str = "") -> 
         fig.suptitle(title, fontsize=10)
     fig.text(0.5, 0.02, LEGEND, ha="center", va="bottom", fontsize=7)
     fig.tight_layout(rect=(0, 0.06, 1, 1), w_pad=0.3)
-    fig.savefig(path)
+    with replacing(path) as tmp:
+        fig.savefig(tmp)
     plt.close(fig)
 
 

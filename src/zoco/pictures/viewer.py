@@ -97,7 +97,12 @@ def player_html(meta: dict, frame_urls: list[str], title: str = "zoco replay") -
     return (template("viewer.html").replace("__TITLE__", html.escape(title))
             .replace("__WIDTH__", str(meta["width"]))
             .replace("__HEIGHT__", str(meta["height"]))
-            .replace("__DATA__", data.replace("</", "<\\/")))
+            .replace("__DATA__", _script_safe(data)))
+
+
+def _script_safe(text: str) -> str:
+    """JSON text that cannot end or open a tag inside a <script> block: <, > and & as \\u escapes."""
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def data_uri(payload: bytes, mime: str) -> str:
