@@ -26,6 +26,7 @@ import yaml
 from typer.testing import CliRunner
 
 import zoco
+from zoco import solver
 from zoco import stance as stances
 from zoco.cli import app
 from zoco.robots import go2_constants as go2
@@ -78,15 +79,22 @@ def _assert_contacts(result, cpu):
 # --- MJX ---------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def mjx_result(problem, ctrl):
+def mjx_backend(problem):
     pytest.importorskip("jax")
     pytest.importorskip("mujoco.mjx")
     with create_backend("mjx", problem.compiled, problem.stance, T) as backend:
         assert backend.x64 and backend.describe().startswith("mjx (cpu")
         backend.compile(N)
-        result = backend.rollout(ctrl)
+        yield backend
+
+
+@pytest.fixture(scope="module")
+def mjx_result(mjx_backend, ctrl):
+    result = mjx_backend.rollout(ctrl)
     assert result.qpos.shape == (N, T, 19) and result.touching.shape == (N, T, 4, 1)
     return result
+
+
 
 
 def _contact_scene():
@@ -165,10 +173,15 @@ def _warp():
 
 
 @pytest.fixture(scope="module")
-def warp_result(problem, ctrl):
+def warp_backend(problem):
     _warp()
     with create_backend("warp", problem.compiled, problem.stance, T, device="cpu") as backend:
-        return backend.rollout(ctrl)
+        yield backend
+
+
+@pytest.fixture(scope="module")
+def warp_result(warp_backend, ctrl):
+    return warp_backend.rollout(ctrl)
 
 
 def _warp_found(compiled, data):
@@ -201,6 +214,19 @@ def test_warp_contact_matching_checks_the_face_like_the_cpu_sensors(gap_compiled
 
 
 # --- both against the CPU backend, with saturated position servos ---------------------------------
+
+@pytest.mark.parametrize("backend, cost_rtol", [("mjx", 1e-9), ("warp", 1e-4)])
+@pytest.mark.parametrize("optimizer", ["cem", "mcem", "mppi", "cmaes"])
+def test_every_optimizer_solves_on_the_backend_as_on_the_cpu(optimizer, backend, cost_rtol, request, problem):
+    if optimizer == "cmaes":
+        pytest.importorskip("cma")
+    gpu_backend = request.getfixturevalue(f"{backend}_backend")
+    config = problem.config.updated({"optimizer": {"name": optimizer, "samples": N, "iterations": 2}, "threads": 1})
+    on_gpu, on_cpu = (solver.run(zoco.build_problem(config), b) for b in (gpu_backend, None))
+    assert on_gpu.best.cost == pytest.approx(on_cpu.best.cost, rel=cost_rtol)
+    if backend == "mjx":  # float64 like the CPU: the same samples win; Warp's float32 may pick another near tie
+        np.testing.assert_array_equal(on_gpu.best.knots, on_cpu.best.knots)
+
 
 @pytest.mark.parametrize("backend, qpos_atol, qvel_atol", [("mjx", 1e-9, 1e-7), ("warp", 1e-5, 1e-3)])
 def test_states_match_cpu(backend, qpos_atol, qvel_atol, request, cpu):

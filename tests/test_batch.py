@@ -152,6 +152,17 @@ def test_job_identity_ignores_threads_and_default_split_fills_the_cores():
     assert split_cores(10, workers=1, cores=2) == (1, 2)
 
 
+def test_job_ids_of_a_zoco_0_1_spec_are_the_ids_0_1_gave():
+    # recorded with zoco 0.1: settings added since (e.g. cem.keep_elites) must not enter the hash at their defaults
+    spec = parse_spec({"task": "trot", "base": {"cem": {"samples": 8, "iterations": 2}},
+                       "grid": {"seed": [0, 1], "gait": ["pronk", "bound"]}})
+    assert [j.job_id for j in spec.jobs] == ["0e93cbc8a0e1c561", "0a2d78f3c3caee3a", "ff3df7aee9f6da08",
+                                             "a5792333b5e2d25d"]
+    kept = parse_spec({"task": "trot", "base": {"cem": {"samples": 8, "iterations": 2, "keep_elites": 0.5}},
+                       "grid": {"seed": [0]}})
+    assert kept.jobs[0].job_id != spec.jobs[0].job_id
+
+
 def test_example_spec_is_a_handful_of_short_jobs():
     spec = load_spec(Path(__file__).parents[1] / "examples" / "batch" / "small.yaml")
     assert 4 <= len(spec.jobs) <= 16

@@ -71,9 +71,9 @@ def test_cem_changes_apply_to_the_cem_optimizer_and_conflicts_are_refused():
         config.updated({"optimizer": {"elite_frac": 0.1}})
     with pytest.raises(zoco.ConfigError, match="cem: holds settings of the cem optimizer, but optimizer.name is 'x'"):
         validate({"task": "trot", "optimizer": {"name": "x"}, "cem": {}}, "config")
-    with pytest.raises(zoco.ConfigError,
-                       match="config: optimizer: unknown optimizer 'mppi'; available optimizers: cem"):
-        config.updated({"optimizer": {"name": "mppi"}})
+    with pytest.raises(zoco.ConfigError, match="config: optimizer: unknown optimizer 'mpc'; "
+                                               "available optimizers: cem, cmaes, mcem, mppi"):
+        config.updated({"optimizer": {"name": "mpc"}})
 
 
 def test_switching_the_optimizer_keeps_the_budget_and_drops_the_previous_settings():

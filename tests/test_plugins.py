@@ -150,7 +150,8 @@ def test_optimizer_registration_and_selection_errors(random_search):
         zoco.register_optimizer(Misnamed)
     unknown = runner.invoke(app, ["solve", "trot", "--optimizer", "annealing", "--quiet"])
     assert unknown.exit_code == 2
-    assert "config: optimizer: unknown optimizer 'annealing'; available optimizers: cem, random" in unknown.output
+    assert ("config: optimizer: unknown optimizer 'annealing'; available optimizers: cem, cmaes, mcem, mppi, "
+            "random") in unknown.output
     listed = runner.invoke(app, ["optimizers"])
     assert "random   random search around the best sample\n         settings: samples, iterations, init_std, " \
            "frozen_knots, shrink" in listed.output

@@ -46,6 +46,7 @@ from zoco.config import DEFAULT_ROBOT, GaitConfig, SolveConfig, switched_optimiz
 from zoco.errors import ConfigError, PlanError
 from zoco.files import read_data_file, short
 from zoco.gaits import GAITS
+from zoco.optimizers.cem import CEMConfig
 from zoco.outputs.dataset import Entry
 from zoco.plan import ContactPlan
 from zoco.robots.mjcf import is_robot_file
@@ -251,6 +252,10 @@ def _gait(value: Any, current: dict[str, Any] | None, where: str) -> dict[str, A
     return gait
 
 
+_CEM_SINCE_0_1 = {"keep_elites"}
+"""CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
+
+
 def job_id(config: SolveConfig, plan: dict[str, Any] | None) -> str:
     """16 hex digits of SHA-256 over the config (threads aside: they do not change the result), with
     the plan file's content `plan` in place of its path. A config that zoco 0.1 could express is
@@ -265,7 +270,9 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None) -> str:
         if data["model"]["collision"] is None:
             data["model"]["collision"] = get_robot(DEFAULT_ROBOT).collision_sets[0]
     if data["optimizer"]["name"] == "cem":
-        data["cem"] = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
+        cem = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
+        defaults = CEMConfig()
+        data["cem"] = {k: v for k, v in cem.items() if k not in _CEM_SINCE_0_1 or v != getattr(defaults, k)}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 

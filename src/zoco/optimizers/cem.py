@@ -18,19 +18,20 @@ One iteration:
    search from collapsing before the iteration budget is spent. The first ``frozen_knots`` rows
    (knots) keep their mean and a zero spread.
 
-If fewer than one sample has a finite cost, the distribution is left unchanged.
+With ``keep_elites`` (not in the paper; iCEM's memory), that share of the elite set competes again
+in the next iteration's elite selection with its known cost (rollouts are deterministic, so it is
+not rolled out again). If no sample has a finite cost, the distribution is left unchanged.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from zoco.optimizers.base import Optimizer, OptimizerConfig
+from zoco.optimizers.base import OptimizerConfig
+from zoco.optimizers.gaussian import Gaussian, GaussianOptimizer, keep
 
 
 class CEMConfig(OptimizerConfig):
@@ -42,21 +43,11 @@ class CEMConfig(OptimizerConfig):
     beta_cov: float = Field(0.3, ge=0, le=1, description="beta_Sigma, weight of the elites' variance")
     min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
     include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
+    keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
+                               "iteration with its known cost (iCEM's memory; 0: none, the paper)")
 
 
-@dataclass
-class Gaussian:
-    """The search distribution: `mean (d...)`, `var (d...)` (same shape)."""
-
-    mean: np.ndarray
-    var: np.ndarray
-
-
-def elite_count(samples: int, elite_fraction: float) -> int:
-    return max(1, math.ceil(elite_fraction * samples))
-
-
-class CEM(Optimizer):
+class CEM(GaussianOptimizer):
     """The paper's CEM with momentum (module docstring)."""
 
     name = "cem"
@@ -64,34 +55,14 @@ class CEM(Optimizer):
     description = "cross-entropy method with momentum on a diagonal Gaussian (the paper's, Table I)"
     settings: CEMConfig
 
-    def init(self, mean: np.ndarray) -> Gaussian:
-        """Spread `init_std` around `mean (s, ...)`, the first `frozen_knots` rows with none."""
-        var = np.full_like(mean, self.settings.init_std**2)
-        var[:self.settings.frozen_knots] = 0.0
-        return Gaussian(mean, var)
-
-    def sample(self, state: Gaussian, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        rng.standard_normal(out=out)
-        out *= np.sqrt(state.var)
-        out += state.mean
-        if self.settings.include_mean:
-            out[0] = state.mean
-        return np.clip(out, -1.0, 1.0, out=out)
-
     def update(self, state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> Gaussian:
         c = self.settings
-        finite = np.flatnonzero(np.isfinite(costs))
-        if finite.size == 0:
+        samples, costs, order = self.elites(state, samples, costs)
+        if order.size == 0:
             return state
-        k = min(elite_count(len(costs), c.elite_fraction), finite.size)
-        order = finite[np.argsort(costs[finite], kind="stable")[:k]]
         elites = samples[order]
         mean = c.beta_mean * elites.mean(axis=0) + (1.0 - c.beta_mean) * state.mean
         var = c.beta_cov * elites.var(axis=0) + (1.0 - c.beta_cov) * state.var
-        np.maximum(var, c.min_std**2, out=var)
-        frozen = slice(0, c.frozen_knots)
-        mean[frozen], var[frozen] = state.mean[frozen], 0.0  # exactly: the elites' mean of equal values can round
-        return Gaussian(mean, var)
-
-    def record(self, state: Gaussian) -> dict[str, float]:
-        return {"mean_std": float(np.sqrt(state.var).mean())}
+        new = self.next_state(state, mean, var)
+        keep(new, samples, costs, order, c.keep_elites)
+        return new

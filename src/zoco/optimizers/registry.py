@@ -1,12 +1,16 @@
-"""The optimizers zoco knows by name: the built-in CEM, and any registered with `register_optimizer`."""
+"""The optimizers zoco knows by name: the built-in ones (the paper's CEM, momentum CEM, MPPI, CMA-ES)
+and any registered with `register_optimizer`."""
 
 from __future__ import annotations
 
 from zoco.optimizers.base import Optimizer
 from zoco.optimizers.cem import CEM
+from zoco.optimizers.cmaes import CMAES
+from zoco.optimizers.mcem import MomentumCEM
+from zoco.optimizers.mppi import MPPI
 from zoco.plugins import Registry
 
-OPTIMIZERS: Registry[type[Optimizer]] = Registry("optimizer", {"cem": CEM})
+OPTIMIZERS: Registry[type[Optimizer]] = Registry("optimizer", {o.name: o for o in (CEM, MomentumCEM, MPPI, CMAES)})
 
 DEFAULT = "cem"
 """The optimizer of a config that names none (and of every zoco 0.1 config)."""

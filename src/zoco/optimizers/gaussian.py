@@ -1,0 +1,95 @@
+"""What the Gaussian sampling optimizers share: the search distribution, its samples, the elite set
+and the memory of last iteration's elites (iCEM's elite reuse, Pinneri et al. 2020)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from zoco.optimizers.base import Optimizer
+
+
+@dataclass
+class Gaussian:
+    """A diagonal Gaussian over the knots: `mean (d...)`, `var (d...)` (same shape). `kept (m, d...)`
+    and `kept_costs (m,)` are the elites an update carries into the next one (none by default)."""
+
+    mean: np.ndarray
+    var: np.ndarray
+    kept: np.ndarray | None = None
+    kept_costs: np.ndarray | None = None
+
+
+def frozen_spread(mean: np.ndarray, std: float, frozen_knots: int) -> np.ndarray:
+    """The variance `std`^2 everywhere but on the first `frozen_knots` rows (knots), which get none."""
+    var = np.full_like(mean, std**2)
+    var[:frozen_knots] = 0.0
+    return var
+
+
+def draw(state: Gaussian, rng: np.random.Generator, out: np.ndarray, include_mean: bool) -> np.ndarray:
+    """`out (N, d...)` filled with clip(mean + std * eps, -1, 1); with `include_mean`, row 0 is the mean."""
+    rng.standard_normal(out=out)
+    out *= np.sqrt(state.var)
+    out += state.mean
+    if include_mean:
+        out[0] = state.mean
+    return np.clip(out, -1.0, 1.0, out=out)
+
+
+def elite_count(samples: int, elite_fraction: float) -> int:
+    return max(1, math.ceil(elite_fraction * samples))
+
+
+def with_kept(state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The iteration's samples and costs, with the elites `state` kept from the last update appended."""
+    if state.kept is None:
+        return samples, costs
+    return np.concatenate([samples, state.kept]), np.concatenate([costs, state.kept_costs])
+
+
+def lowest(costs: np.ndarray, count: int) -> np.ndarray:
+    """Indices of the `count` lowest finite costs, lowest first (ties: the earlier sample); fewer if
+    fewer are finite (an infinite or NaN cost, e.g. a diverged rollout, never counts)."""
+    finite = np.flatnonzero(np.isfinite(costs))
+    return finite[np.argsort(costs[finite], kind="stable")[:count]]
+
+
+def keep(state: Gaussian, samples: np.ndarray, costs: np.ndarray, order: np.ndarray, share: float) -> None:
+    """Sets `state.kept` to the best `share` of the elites `order` (copies: the solver reuses its buffers)."""
+    if share <= 0 or order.size == 0:
+        return
+    best = order[:max(1, math.ceil(share * order.size))]
+    state.kept, state.kept_costs = samples[best].copy(), costs[best].copy()
+
+
+class GaussianOptimizer(Optimizer):
+    """An optimizer whose state is a `Gaussian`: it starts at `init_std` around the mean (no spread on
+    the frozen knots) and draws with `draw`; its settings have ``include_mean``. Subclasses update."""
+
+    def init(self, mean: np.ndarray) -> Gaussian:
+        """Spread `init_std` around `mean (s, ...)`, the first `frozen_knots` rows with none."""
+        return Gaussian(mean, frozen_spread(mean, self.settings.init_std, self.settings.frozen_knots))
+
+    def sample(self, state: Gaussian, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
+        return draw(state, rng, out, self.settings.include_mean)
+
+    def record(self, state: Gaussian) -> dict[str, float]:
+        return {"mean_std": float(np.sqrt(state.var).mean())}
+
+    def elites(self, state: Gaussian, samples: np.ndarray,
+               costs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The samples and costs with the elites `state` kept appended, and the indices of the elite
+        set (ceil(elite_fraction N) lowest finite costs) in them, lowest first; empty if none is finite."""
+        count = elite_count(len(costs), self.settings.elite_fraction)
+        samples, costs = with_kept(state, samples, costs)
+        return samples, costs, lowest(costs, count)
+
+    def next_state(self, state: Gaussian, mean: np.ndarray, var: np.ndarray) -> Gaussian:
+        """The Gaussian of `mean` and `var` floored at `min_std`, the frozen knots as in `state` with no spread."""
+        np.maximum(var, self.settings.min_std**2, out=var)
+        frozen = slice(0, self.settings.frozen_knots)
+        mean[frozen], var[frozen] = state.mean[frozen], 0.0  # exactly: the elites' mean of equal values can round
+        return Gaussian(mean, var)

@@ -1,0 +1,205 @@
+"""The built-in optimizers beside the paper's CEM: exact updates on small known problems, convergence on
+a quadratic, and every optimizer through the solve, its refinement, a warm start and a batch."""
+
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from zoco.cli import app
+from zoco.optimizers.cem import CEM, CEMConfig
+from zoco.optimizers.gaussian import Gaussian
+from zoco.optimizers.mcem import MomentumCEM, MomentumCEMConfig, elite_weights
+from zoco.optimizers.mppi import MPPI, MPPIConfig, adaptive_temperature, effective_share, path_integral_weights
+from zoco.outputs.dataset_reader import Dataset
+from zoco.outputs.results import load_result
+
+runner = CliRunner()
+SAMPLES = np.array([[0.4], [-0.9], [0.8], [0.1]])
+COSTS = np.array([1.0, 5.0, 2.0, np.inf])
+
+
+def _converges(optimizer, state, iterations=80, n=200):
+    rng = np.random.default_rng(1)
+    target = np.array([0.3, -0.5, 0.1, 0.7])
+    z = np.empty((n, 4))
+    for _ in range(iterations):
+        optimizer.sample(state, rng, out=z)
+        state = optimizer.update(state, z, ((z - target) ** 2).sum(-1))
+    return state, target
+
+
+# ---- CEM's elite memory -------------------------------------------------------------------------
+
+def test_kept_elites_compete_again_with_their_known_costs():
+    cem = CEM(CEMConfig(samples=4, elite_fraction=0.5, beta_mean=1.0, beta_cov=1.0, min_std=0.0, keep_elites=0.5))
+    first = cem.update(Gaussian(np.zeros(1), np.ones(1)), SAMPLES, COSTS)
+    assert first.kept.tolist() == [[0.4]] and first.kept_costs.tolist() == [1.0]  # the better half of the elites
+    # every new sample is worse than the kept one: the elite set is the kept sample and the best new one
+    second = cem.update(first, np.array([[0.0], [0.2], [-0.5], [0.9]]), np.array([3.0, 1.5, 9.0, 8.0]))
+    assert second.mean[0] == pytest.approx((0.4 + 0.2) / 2) and second.var[0] == pytest.approx(0.01)
+    assert second.kept.tolist() == [[0.4]]
+
+
+def test_without_kept_elites_cem_keeps_nothing():
+    cem = CEM(CEMConfig(samples=4, elite_fraction=0.5))
+    assert cem.update(Gaussian(np.zeros(1), np.ones(1)), SAMPLES, COSTS).kept is None
+
+
+# ---- momentum CEM -------------------------------------------------------------------------------
+
+def test_momentum_half_steps_onto_the_elites_and_more_extrapolates():
+    settings = {"samples": 4, "elite_fraction": 0.5, "min_std": 0.0}
+    onto = MomentumCEM(MomentumCEMConfig(momentum=0.5, cov_momentum=0.5, **settings))
+    new = onto.update(Gaussian(np.array([0.0]), np.array([1.0])), SAMPLES, COSTS)
+    assert new.mean[0] == pytest.approx(0.6) and new.var[0] == pytest.approx(0.04)  # elites 0.4 and 0.8
+    past = MomentumCEM(MomentumCEMConfig(momentum=2 / 3, cov_momentum=0.2, **settings))
+    new = past.update(Gaussian(np.array([0.4]), np.array([1.0])), SAMPLES, COSTS)
+    assert new.mean[0] == pytest.approx(0.4 + 2 * (0.6 - 0.4))  # kappa = gamma / (1 - gamma) = 2
+    assert new.var[0] == pytest.approx(1.0 + 0.25 * (0.04 - 1.0))
+    far = past.update(Gaussian(np.array([0.9]), np.array([1.0])), np.array([[0.95], [0.99], [0.0], [0.0]]),
+                      np.array([1.0, 2.0, 3.0, 4.0]))
+    assert far.mean[0] == 1.0  # 0.9 + 2 * (0.97 - 0.9) leaves the box: clipped onto it
+
+
+def test_temperature_weights_the_elites_by_their_scaled_costs():
+    assert elite_weights(np.array([1.0, 2.0, 3.0]), None).tolist() == pytest.approx([1 / 3] * 3)
+    w = np.exp(-np.array([0.0, 0.5, 1.0]) / 0.5)
+    np.testing.assert_allclose(elite_weights(np.array([1.0, 2.0, 3.0]), 0.5), w / w.sum())
+    np.testing.assert_allclose(elite_weights(np.array([2.0, 2.0]), 0.1), [0.5, 0.5])  # no spread: equal weights
+    mcem = MomentumCEM(MomentumCEMConfig(samples=4, elite_fraction=0.5, temperature=1.0, cov_momentum=0.5,
+                                         min_std=0.0))
+    new = mcem.update(Gaussian(np.array([0.0]), np.array([1.0])), SAMPLES, COSTS)
+    w0, w2 = 1 / (1 + math.exp(-1)), math.exp(-1) / (1 + math.exp(-1))  # elite costs 1 and 2 scale to 0 and 1
+    mean = w0 * 0.4 + w2 * 0.8
+    assert new.mean[0] == pytest.approx(mean)
+    assert new.var[0] == pytest.approx(w0 * (0.4 - mean) ** 2 + w2 * (0.8 - mean) ** 2)
+
+
+def test_momentum_cem_converges_on_a_quadratic():
+    mcem = MomentumCEM(MomentumCEMConfig(samples=200, elite_fraction=0.1, momentum=0.6, cov_momentum=0.4,
+                                         temperature=0.5, min_std=0.0, keep_elites=0.2))
+    state, target = _converges(mcem, Gaussian(np.zeros(4), np.full(4, 0.25)))
+    np.testing.assert_allclose(state.mean, target, atol=1e-3)
+
+
+# ---- MPPI -------------------------------------------------------------------------------------
+
+def test_mppi_averages_with_exponential_weights_and_anneals_its_noise():
+    mppi = MPPI(MPPIConfig(samples=4, temperature=1.0, std_decay=0.5, min_std=0.2))
+    new = mppi.update(Gaussian(np.array([0.0]), np.array([1.0])), SAMPLES, COSTS)
+    w = np.exp(-np.array([0.0, 4.0, 1.0]))
+    assert new.mean[0] == pytest.approx((w @ [0.4, -0.9, 0.8]) / w.sum())
+    assert new.var[0] == pytest.approx(0.25)
+    floored = mppi.update(Gaussian(np.array([0.0]), np.array([0.09])), SAMPLES, COSTS)
+    assert floored.var[0] == pytest.approx(0.04)  # 0.3 * 0.5 = 0.15 is below min_std 0.2
+    assert mppi.update(new, SAMPLES, np.full(4, np.inf)) is new
+
+
+def test_effective_sample_share_and_the_adaptive_temperature():
+    assert effective_share(np.full(4, 0.25)) == pytest.approx(1.0)
+    assert effective_share(np.array([1.0, 0.0, 0.0, 0.0])) == pytest.approx(0.25)
+    costs = np.random.default_rng(0).uniform(0, 10, 500)
+    temperature = adaptive_temperature(costs, 0.1)
+    assert effective_share(path_integral_weights(costs, temperature)) == pytest.approx(0.1, rel=1e-6)
+    assert adaptive_temperature(1000 * costs, 0.1) == pytest.approx(1000 * temperature, rel=1e-6)  # scale-free
+    assert adaptive_temperature(np.full(3, 2.0), 0.5) == 1.0
+
+
+def test_adaptive_mppi_does_not_depend_on_the_scale_of_the_cost():
+    mppi = MPPI(MPPIConfig(samples=4, adaptive_ess=0.5))
+    state = Gaussian(np.array([0.0]), np.array([1.0]))
+    np.testing.assert_allclose(mppi.update(state, SAMPLES, COSTS).mean, mppi.update(state, SAMPLES, 1e4 * COSTS).mean)
+
+
+def test_mppi_converges_on_a_quadratic():
+    mppi = MPPI(MPPIConfig(samples=200, adaptive_ess=0.05, std_decay=0.93, min_std=0.0))
+    state, target = _converges(mppi, Gaussian(np.zeros(4), np.full(4, 0.25)))
+    np.testing.assert_allclose(state.mean, target, atol=1e-3)
+
+
+# ---- CMA-ES from cma ----------------------------------------------------------------------------
+
+def test_cmaes_is_reproducible_keeps_frozen_knots_and_converges():
+    pytest.importorskip("cma")
+    from zoco.optimizers.cmaes import CMAES, CMAESConfig
+
+    def run(seed):
+        cmaes = CMAES(CMAESConfig(samples=16, init_std=0.3, frozen_knots=1))
+        state = cmaes.init(np.array([[0.2, -0.4], [0.0, 0.0], [0.0, 0.0]]))
+        rng, target, z = np.random.default_rng(seed), np.array([[0.2, -0.4], [0.5, -0.3], [0.1, 0.6]]), None
+        global_state = np.random.get_state()[1].copy()
+        for _ in range(150):
+            z = cmaes.sample(state, rng, out=np.empty((16, 3, 2)))
+            costs = ((z - target) ** 2).sum(axis=(1, 2))
+            costs[3] = np.inf  # a diverged rollout
+            state = cmaes.update(state, z, costs)
+        assert np.array_equal(np.random.get_state()[1], global_state)  # numpy's global generator untouched
+        return z, cmaes.record(state)["sigma"]
+
+    cmaes = CMAES(CMAESConfig(samples=6))
+    start = np.array([[0.3, -1.0], [0.5, 0.99]])
+    first = cmaes.sample(cmaes.init(start), np.random.default_rng(0), out=np.empty((6, 2, 2)))
+    np.testing.assert_array_equal(first[0], start)  # the starting mean, exactly, even on the bounds
+    z, sigma = run(0)
+    assert (z[:, 0] == [0.2, -0.4]).all() and np.abs(z).max() <= 1.0
+    np.testing.assert_allclose(z[0], [[0.2, -0.4], [0.5, -0.3], [0.1, 0.6]], atol=1e-3)
+    assert sigma < 1e-2
+    again, _ = run(0)
+    np.testing.assert_array_equal(z, again)
+    assert not np.array_equal(run(1)[0], z)
+
+
+def test_cmaes_without_cma_is_a_clear_error(monkeypatch):
+    import builtins
+
+    from zoco.errors import ConfigError
+    from zoco.optimizers.cmaes import CMAES, CMAESConfig
+
+    real = builtins.__import__
+    monkeypatch.setattr(builtins, "__import__", lambda name, *a, **k: (_ for _ in ()).throw(ImportError(name))
+                        if name == "cma" else real(name, *a, **k))
+    with pytest.raises(ConfigError, match=r"optimizer cmaes needs the cma package: pip install 'zoco\[cma\]'"):
+        CMAES(CMAESConfig())
+
+
+# ---- every optimizer through zoco --------------------------------------------------------------
+
+OPTIMIZERS = ["cem", "mcem", "mppi", "cmaes"]
+
+
+@pytest.mark.parametrize("name", OPTIMIZERS)
+def test_every_optimizer_solves_refines_warm_starts_and_reruns_bit_for_bit(name, tmp_path):
+    if name == "cmaes":
+        pytest.importorskip("cma")
+    small = ["-n", "8", "-k", "2", "--threads", "1", "--quiet", "--refine-samples", "4", "--refine-iterations", "2"]
+    config = tmp_path / "c.yaml"
+    config.write_text("horizon: 40\nknots: 6\nrefine: {free_knots: 2}\n")
+    first = runner.invoke(app, ["solve", "trot", "--optimizer", name, "-c", str(config), *small,
+                                "-o", str(tmp_path / "a")])
+    assert first.exit_code == 0, first.output
+    assert f"trot: {name} N=8 K=2, then refining the last 2 knots, N=4 K=2" in first.output
+    metrics = load_result(tmp_path / "a").metrics
+    assert metrics["optimizer"] == name and [p["samples"] for p in metrics["phases"]] == [8, 4]
+    again = runner.invoke(app, ["solve", "trot", "-c", str(tmp_path / "a" / "config.yaml"), "--quiet",
+                                "-o", str(tmp_path / "b")])
+    assert again.exit_code == 0, again.output
+    a, b = (np.load(tmp_path / d / "trajectory.npz") for d in "ab")
+    np.testing.assert_array_equal(a["knots_normalized"], b["knots_normalized"])
+    warm = runner.invoke(app, ["solve", "trot", "--optimizer", name, "-c", str(config), *small,
+                               "--warm-start", str(tmp_path / "a"), "-o", str(tmp_path / "w")])
+    assert warm.exit_code == 0, warm.output
+    assert load_result(tmp_path / "w").metrics["final_cost"] <= metrics["final_cost"]  # its mean is a's best
+
+
+def test_a_batch_over_the_optimizers_stores_each_one(tmp_path):
+    pytest.importorskip("cma")
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("task: trot\nbase: {horizon: 30, knots: 4, optimizer: {samples: 6, iterations: 1}}\n"
+                    f"grid: {{optimizer.name: {OPTIMIZERS}}}\n")
+    result = runner.invoke(app, ["batch", str(spec), "-o", str(tmp_path / "d.h5"), "--workers", "1", "--quiet"])
+    assert result.exit_code == 0, result.output
+    with Dataset(tmp_path / "d.h5") as dataset:
+        assert sorted(job["optimizer"] for job in dataset.jobs()) == sorted(OPTIMIZERS)
+        assert sorted(t.config["optimizer"]["name"] for t in dataset) == sorted(OPTIMIZERS)
