@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import Field
 
 from zoco.optimizers.base import OptimizerConfig
-from zoco.optimizers.gaussian import Gaussian, GaussianOptimizer, keep
+from zoco.optimizers.gaussian import EliteOptimizer, Gaussian
 
 
 class CEMConfig(OptimizerConfig):
@@ -47,7 +47,7 @@ class CEMConfig(OptimizerConfig):
                                "iteration with its known cost (iCEM's memory; 0: none, the paper)")
 
 
-class CEM(GaussianOptimizer):
+class CEM(EliteOptimizer):
     """The paper's CEM with momentum (module docstring)."""
 
     name = "cem"
@@ -55,14 +55,7 @@ class CEM(GaussianOptimizer):
     description = "cross-entropy method with momentum on a diagonal Gaussian (the paper's, Table I)"
     settings: CEMConfig
 
-    def update(self, state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> Gaussian:
+    def fit(self, state: Gaussian, elites: np.ndarray, elite_costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c = self.settings
-        samples, costs, order = self.elites(state, samples, costs)
-        if order.size == 0:
-            return state
-        elites = samples[order]
         mean = c.beta_mean * elites.mean(axis=0) + (1.0 - c.beta_mean) * state.mean
-        var = c.beta_cov * elites.var(axis=0) + (1.0 - c.beta_cov) * state.var
-        new = self.next_state(state, mean, var)
-        keep(new, samples, costs, order, c.keep_elites)
-        return new
+        return mean, c.beta_cov * elites.var(axis=0) + (1.0 - c.beta_cov) * state.var

@@ -93,3 +93,20 @@ class GaussianOptimizer(Optimizer):
         frozen = slice(0, self.settings.frozen_knots)
         mean[frozen], var[frozen] = state.mean[frozen], 0.0  # exactly: the elites' mean of equal values can round
         return Gaussian(mean, var)
+
+
+class EliteOptimizer(GaussianOptimizer):
+    """A Gaussian optimizer that refits to its elite set (settings with ``elite_fraction`` and
+    ``keep_elites``): subclasses say how, in `fit`."""
+
+    def fit(self, state: Gaussian, elites: np.ndarray, elite_costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The next mean and variance from `elites (m, d...)`, lowest cost first."""
+        raise NotImplementedError
+
+    def update(self, state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> Gaussian:
+        samples, costs, order = self.elites(state, samples, costs)
+        if order.size == 0:
+            return state
+        new = self.next_state(state, *self.fit(state, samples[order], costs[order]))
+        keep(new, samples, costs, order, self.settings.keep_elites)
+        return new

@@ -30,7 +30,7 @@ import numpy as np
 from pydantic import Field
 
 from zoco.optimizers.base import OptimizerConfig
-from zoco.optimizers.gaussian import Gaussian, GaussianOptimizer, keep
+from zoco.optimizers.gaussian import EliteOptimizer, Gaussian
 
 
 class MomentumCEMConfig(OptimizerConfig):
@@ -59,7 +59,7 @@ def elite_weights(costs: np.ndarray, temperature: float | None) -> np.ndarray:
     return weights / weights.sum()
 
 
-class MomentumCEM(GaussianOptimizer):
+class MomentumCEM(EliteOptimizer):
     """CEM with an extrapolating momentum and temperature-weighted elites (module docstring)."""
 
     name = "mcem"
@@ -67,17 +67,11 @@ class MomentumCEM(GaussianOptimizer):
     description = "CEM with momentum gamma / (1 - gamma), temperature-weighted and optionally kept elites"
     settings: MomentumCEMConfig
 
-    def update(self, state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> Gaussian:
+    def fit(self, state: Gaussian, elites: np.ndarray, elite_costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c = self.settings
-        samples, costs, order = self.elites(state, samples, costs)
-        if order.size == 0:
-            return state
-        elites = samples[order]
-        w = elite_weights(costs[order], c.temperature).reshape((-1,) + (1,) * (elites.ndim - 1))
+        w = elite_weights(elite_costs, c.temperature).reshape((-1,) + (1,) * (elites.ndim - 1))
         elite_mean = (w * elites).sum(axis=0)
         elite_var = (w * (elites - elite_mean) ** 2).sum(axis=0)
         kappa, kappa_cov = c.momentum / (1.0 - c.momentum), c.cov_momentum / (1.0 - c.cov_momentum)
         mean = np.clip(state.mean + kappa * (elite_mean - state.mean), -1.0, 1.0)  # extrapolation stays in the box
-        new = self.next_state(state, mean, state.var + kappa_cov * (elite_var - state.var))
-        keep(new, samples, costs, order, c.keep_elites)
-        return new
+        return mean, state.var + kappa_cov * (elite_var - state.var)
