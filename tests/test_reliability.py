@@ -160,6 +160,16 @@ def test_an_internal_error_is_one_line_and_debug_shows_the_traceback(monkeypatch
     assert isinstance(debug.exception, KeyError)
 
 
+
+@pytest.mark.parametrize("argv, message", [(["solve", "trot", "--bogus"], "No such option: --bogus"),
+                                           (["solve"], "Missing argument 'task'"),
+                                           (["solve", "trot", "-n", "many"], "Invalid value for '--samples'")])
+def test_a_usage_error_is_the_command_lines_own_message_not_an_internal_error(argv, message):
+    result = runner.invoke(app, argv)
+    assert result.exit_code == 2
+    assert message in result.output
+    assert "internal error" not in result.output
+
 # ---- fuzzing the loaders ------------------------------------------------------------------------------
 scalars = st.none() | st.booleans() | st.integers(-10**12, 10**12) | st.floats() | st.text(max_size=8)
 values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4)

@@ -3,7 +3,6 @@ error boundary (any failure is one ``error:`` line and exit status 2; ``--debug`
 
 from __future__ import annotations
 
-import click
 import typer
 from typer.core import TyperGroup
 
@@ -14,10 +13,10 @@ from zoco.cli.terminal import fail
 class _Commands(TyperGroup):
     """The root command: a command that raises ends in `fail`'s one error line, unless --debug."""
 
-    def invoke(self, ctx: click.Context):
+    def invoke(self, ctx: typer.Context):
         try:
             return super().invoke(ctx)
-        except (typer.Exit, click.exceptions.Exit, click.ClickException, click.exceptions.Abort):
+        except (typer.Exit, typer.Abort, typer.TyperException):  # exits, Ctrl-C and usage errors: typer's own
             raise
         except Exception as err:
             if ctx.params.get("debug"):
