@@ -133,6 +133,13 @@ CASES = [
          {"r.yaml": "mjcf: r.xml\nend_effectors: {F: f}\nservo: {kp: .nan, kd: 1}\n"}),
     Case("robot missing mjcf", [*SOLVE, "--robot", "{tmp}/r.yaml"], "cannot be read",
          {"r.yaml": "mjcf: none.xml\nend_effectors: {F: f}\n"}),
+    # ---- perturb files
+    Case("perturb reversed range", ["replay", "{result}", "--perturb", "{tmp}/p.yaml"],
+         "payload: a range [low, high] needs low <= high, got [0.3, 0.1]", {"p.yaml": "payload: [0.3, 0.1]\n"},
+         needs_result=True),
+    Case("perturb unknown patch", ["replay", "{result}", "--perturb", "{tmp}/p.yaml"],
+         "perturb.friction: 'wall' is not a patch of scene 'flat'", {"p.yaml": "friction: {wall: 0.5}\n"},
+         needs_result=True),
 ]
 
 
