@@ -10,8 +10,10 @@ from typer.testing import CliRunner
 
 import zoco
 from zoco import solver
+from zoco.batch import parse_spec, run_batch
 from zoco.cli import app
 from zoco.errors import ConfigError
+from zoco.outputs.dataset_reader import Dataset
 from zoco.outputs.results import load_result
 from zoco.plant import PerturbConfig, Plant, outcome, read_perturb_file, replay, robustness
 
@@ -166,3 +168,41 @@ def test_zoco_replay_prints_every_draw_and_writes_the_records(tmp_path):
     assert [r["draw"] for r in records] == [0, 1, 2]
     assert f"survived {sum(not r['fell'] for r in records)} of 3 without falling" in drawn.output
     assert 'pushes [{"time":1.0,"impulse":[0.0,5.0,0.0]}]' in drawn.output
+
+
+# ---- robustness in batches ---------------------------------------------------------------------------
+SPEC = {"task": "trot", "base": {"horizon": 50, "knots": 6, "optimizer": {"samples": 8, "iterations": 2}},
+        "grid": {"seed": [0, 1]}}
+
+
+def test_a_batch_with_robustness_stores_each_trajectorys_survival(tmp_path):
+    (tmp_path / "family.yaml").write_text("payload: [0, 0.2]\npushes: [{time: 0.25, impulse: [0, [-5, 5], 0]}]\n")
+    spec = parse_spec({**SPEC, "robustness": {"draws": 3, "perturb": "family.yaml", "seed": 2}}, tmp_path)
+    plain = parse_spec(SPEC)
+    assert [j.job_id for j in spec.jobs] != [j.job_id for j in plain.jobs]  # the entries differ
+    run_batch(spec, tmp_path / "d.h5", workers=1, threads=1)
+    with Dataset(tmp_path / "d.h5") as ds:
+        for traj in ds:
+            checked = traj.metrics["robustness"]
+            problem = zoco.build_problem(zoco.SolveConfig.model_validate(traj.config))
+            family = PerturbConfig.model_validate({"payload": [0, 0.2],
+                                                   "pushes": [{"time": 0.25, "impulse": [0, [-5, 5], 0]}]})
+            again = robustness(problem, traj["ctrl"], family, draws=3, seed=2)
+            assert checked["contact_errors"] == [r["realized_contact_error"] for r in again]
+            assert traj.survival == 1 - sum(r["fell"] for r in again) / 3
+    info = runner.invoke(app, ["dataset", "info", str(tmp_path / "d.h5")])
+    survived = sum(t.survival == 1.0 for t in Dataset(tmp_path / "d.h5"))
+    assert f"robustness (open loop, 3 drawn plants each): {survived}/2 survive every draw" in info.output
+
+
+@pytest.mark.parametrize("section, message", [
+    ({"draws": 0, "perturb": {}}, "spec robustness: draws: Input should be greater than or equal to 1"),
+    ({"draws": 2}, "spec robustness: perturb: Field required"),
+    ({"draws": 2, "perturb": {"payload": -1}}, "spec robustness: perturb.payload: must be >= 0, got -1"),
+    ({"perturb": "none.yaml"}, "cannot read perturb file"),
+    ([1], "spec robustness: expected a mapping with keys draws, perturb, seed"),
+])
+def test_a_bad_robustness_section_is_refused(tmp_path, section, message):
+    with pytest.raises(ConfigError) as err:
+        parse_spec({**SPEC, "robustness": section}, tmp_path)
+    assert message in str(err.value)

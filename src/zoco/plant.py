@@ -29,7 +29,7 @@ from typing import Annotated, Any, Union
 
 import mujoco
 import numpy as np
-from pydantic import Field, PlainValidator, ValidationError, field_validator
+from pydantic import Field, PlainSerializer, PlainValidator, ValidationError, field_validator
 
 from zoco.cost import contact_mismatch
 from zoco.errors import ConfigError
@@ -58,7 +58,8 @@ def _as_range(value: Any) -> float | tuple[float, float]:
     return bounds[0] if len(bounds) == 1 else bounds
 
 
-Range = Annotated[Union[float, tuple[float, float]], PlainValidator(_as_range)]
+Range = Annotated[Union[float, tuple[float, float]], PlainValidator(_as_range),
+                  PlainSerializer(lambda v: list(v) if isinstance(v, tuple) else v)]
 """A number, or [low, high] to draw from uniformly."""
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 from zoco import solver
 from zoco.batch.executors import JobFunction, LocalPool, Pool, RayPool
 from zoco.batch.parts import parts_dir, read_part
+from zoco.batch.robustness import measure
 from zoco.batch.spec import BatchSpec, Job, load_spec
 from zoco.metrics import summarize
 from zoco.outputs.dataset import ARRAYS, Entry, history_table
@@ -46,6 +47,8 @@ def solve_job(job: Job, threads: int) -> Entry:
         raise KeyboardInterrupt
     traj = result.trajectory()
     metrics = json.loads(json.dumps(summarize(result), default=lambda o: o.item()))
+    if job.robustness is not None:
+        metrics["robustness"] = measure(job.robustness, problem, traj["ctrl"])
     metrics["cpu_time_s"] = time.process_time() - cpu_start  # all threads; vs wall time: cores the job got
     return Entry(job.job_id, "done", job.config.model_dump(mode="json"), job.params, metrics,
                  {name: traj[name] for name in ARRAYS}, history_table(result.history), problem.plan.to_dict(),

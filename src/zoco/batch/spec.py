@@ -42,6 +42,7 @@ from typing import Any
 import yaml
 
 from zoco.batch.grid import MAX_JOBS, choices
+from zoco.batch.robustness import parse_robustness
 from zoco.config import DEFAULT_ROBOT, GaitConfig, SolveConfig, switched_optimizer, validate
 from zoco.errors import ConfigError, PlanError
 from zoco.files import read_data_file, short
@@ -55,7 +56,7 @@ from zoco.scenes.compile import CompiledScene, build
 from zoco.settings import ModelConfig
 from zoco.tasks.registry import get_task
 
-_SPEC_KEYS = {"name", "task", "base", "grid"}
+_SPEC_KEYS = {"name", "task", "base", "grid", "robustness"}
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ class Job:
         params: the grid values that define this job.
         plan: a plan file's content (plan-file mapping), shipped with the job so that workers need
             no access to the spec's files; None for gaits.
+        robustness: the spec's ``robustness`` section with its perturbations (`zoco.batch.robustness`),
+            or None.
     """
 
     index: int
@@ -76,6 +79,7 @@ class Job:
     config: SolveConfig
     params: dict[str, Any]
     plan: dict[str, Any] | None = None
+    robustness: dict[str, Any] | None = None
 
     def label(self) -> str:
         return " ".join(f"{k}={_short(v)}" for k, v in self.params.items()) or self.job_id
@@ -124,6 +128,7 @@ def parse_spec(data: Any, base_dir: str | Path = ".", text: str = "", default_na
     if bad:
         raise ConfigError(f"spec: grid keys must be config field names, got {short(bad[0])}")
     base_pairs = list(_flatten(base))
+    checks = parse_robustness(data.get("robustness"), Path(base_dir))
     jobs: list[Job] = []
     seen: set[str] = set()
     duplicates = 0
@@ -134,7 +139,7 @@ def parse_spec(data: Any, base_dir: str | Path = ".", text: str = "", default_na
             raise ConfigError(f"spec grid: {size:,} combinations, more than {MAX_JOBS:,} jobs")
         for combo in product(*(values for _, values in axes)):
             params = {key: value for (key, _), value in zip(axes, combo)}
-            job = _make_job(len(jobs), data.get("task"), base_pairs, params, Path(base_dir))
+            job = _make_job(len(jobs), data.get("task"), base_pairs, params, Path(base_dir), checks)
             if job.job_id in seen:
                 duplicates += 1
                 continue
@@ -155,7 +160,7 @@ def _flatten(mapping: dict[str, Any], prefix: str = "") -> Iterator[tuple[str, A
 
 
 def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: dict[str, Any],
-              base_dir: Path) -> Job:
+              base_dir: Path, checks: dict[str, Any] | None) -> Job:
     where = f"spec job {index} ({', '.join(f'{k}={_short(v)}' for k, v in params.items()) or 'base'})"
     task = params.get("task", task)
     if not isinstance(task, str):
@@ -184,7 +189,7 @@ def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: 
         _check_plan(checked)
     except (PlanError, ConfigError) as err:
         raise ConfigError(f"{where}: {err}") from None
-    return Job(index, job_id(config, plan), config, params, plan)
+    return Job(index, job_id(config, plan, checks), config, params, plan, checks)
 
 
 def _check_plan(config: SolveConfig) -> None:
@@ -256,9 +261,10 @@ _CEM_SINCE_0_1 = {"keep_elites"}
 """CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
 
 
-def job_id(config: SolveConfig, plan: dict[str, Any] | None) -> str:
+def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[str, Any] | None = None) -> str:
     """16 hex digits of SHA-256 over the config (threads aside: they do not change the result), with
-    the plan file's content `plan` in place of its path. A config that zoco 0.1 could express is
+    the plan file's content `plan` in place of its path, and the spec's `robustness` section if any
+    (it changes what the entry holds). A config that zoco 0.1 could express is
     hashed in 0.1's layout (CEM's settings under ``cem``, the default robot unnamed and its collision
     set named), so that datasets written by 0.1 resume without rerunning their jobs."""
     data = config.model_dump(mode="json")
@@ -273,6 +279,8 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None) -> str:
         cem = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
         defaults = CEMConfig()
         data["cem"] = {k: v for k, v in cem.items() if k not in _CEM_SINCE_0_1 or v != getattr(defaults, k)}
+    if robustness is not None:
+        data["robustness"] = robustness
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -124,5 +124,10 @@ def info(
         scale = 40 / max(max(counts), 1)
         for lo, hi, n in zip(edges, edges[1:], counts):
             typer.echo(f"  {lo:.3f}-{hi:.3f} {'#' * round(n * scale):40s} {n}")
+    if s["robustness"]:
+        r = s["robustness"]
+        typer.echo(f"robustness (open loop, {'/'.join(map(str, r['draws']))} drawn plants each): "
+                   f"{r['survived_all']}/{r['trajectories']} survive every draw; mean survival "
+                   f"{100 * r['mean_survival']:.1f}%, mean contact error on the plants {r['mean_contact_error']:.3f}")
     for job_id, error in s["failures"][:10]:
         typer.echo(f"failed {job_id}: {error}")

@@ -49,6 +49,12 @@ class Trajectory:
     def mean_contact_error(self) -> float:
         return self.metrics["mean_contact_error"]
 
+    @property
+    def survival(self) -> float | None:
+        """The share of the spec's `robustness` draws the trajectory survived open loop (no fall);
+        None where the spec had no ``robustness:`` section."""
+        return self.metrics.get("robustness", {}).get("survival")
+
 
 class Dataset:
     """Read a dataset that `zoco batch` wrote (any format version).
@@ -60,6 +66,7 @@ class Dataset:
         ...     for traj in ds:                     # finished jobs, in spec order
         ...         states, controls = traj["qpos"], traj["ctrl"]
         ...     good = [t for t in ds if t.mean_contact_error <= 0.1]
+        ...     robust = [t for t in ds if t.survival == 1.0]   # with a spec's robustness: section
     """
 
     def __init__(self, path: str | Path):
@@ -97,6 +104,10 @@ class Dataset:
     def __iter__(self) -> Iterator[Trajectory]:
         return (self[j] for j in self.ids)
 
+    def metrics(self, job_id: str) -> dict[str, Any]:
+        """The summary numbers of finished job `job_id`, without reading its arrays."""
+        return json.loads(self._file["trajectories"][job_id].attrs["metrics"])
+
     def __getitem__(self, key: int | str) -> Trajectory:
         """The trajectory at position `key` of `ids`, or of job id `key`."""
         job_id = self.ids[key] if isinstance(key, int) else key
@@ -126,6 +137,7 @@ def summary(path: str | Path, max_contact_error: float = 0.1, bins: int = 10) ->
     (`bins` equal bins over [0, max]), cost spread, errors of failed jobs."""
     with Dataset(path) as ds:
         jobs = ds.jobs()
+        checked = [m["robustness"] for m in map(ds.metrics, ds.ids) if "robustness" in m]
     status = {s: sum(j["status"] == s for j in jobs) for s in ("done", "failed", "pending")}
     done = [j for j in jobs if j["status"] == "done"]
     errors = np.array([j["mean_contact_error"] for j in done])
@@ -145,7 +157,19 @@ def summary(path: str | Path, max_contact_error: float = 0.1, bins: int = 10) ->
         "contact_error": _spread(errors), "cost": _spread(costs),
         "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
         "failures": [(j["job_id"], j["error"]) for j in jobs if j["status"] == "failed"],
+        "robustness": _robustness(checked),
     }
+
+
+def _robustness(checked: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """Over the trajectories replayed on drawn plants: how many, the draws each, how many survived
+    every draw, the mean survival and the draws' mean realized contact error; None if none was."""
+    if not checked:
+        return None
+    return {"trajectories": len(checked), "draws": sorted({c["draws"] for c in checked}),
+            "survived_all": sum(c["survival"] == 1.0 for c in checked),
+            "mean_survival": float(np.mean([c["survival"] for c in checked])),
+            "mean_contact_error": float(np.mean([np.mean(c["contact_errors"]) for c in checked]))}
 
 
 def _spread(values: np.ndarray) -> dict[str, float]:
