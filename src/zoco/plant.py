@@ -15,8 +15,8 @@ own rollout of the same controls):
   see (`Plant.observe`).
 
 Every number but ``delay`` may be a range ``[low, high]``: a file then describes a family of plants,
-`PerturbConfig.draw` picks one (uniformly, every range in the order of the fields) and a seed fixes
-the draws.
+`PerturbConfig.draw` picks one (uniformly, every range in one fixed order: friction, the single
+numbers, pushes) and a seed fixes the draws.
 """
 
 from __future__ import annotations
@@ -103,17 +103,22 @@ class PerturbConfig(Strict):
     @property
     def fixed(self) -> bool:
         """Whether no number is a range (one plant, not a family)."""
-        return self == self.draw(np.random.default_rng(0))
+        numbers = [*self.friction.values(), *(getattr(self, name) for name in _SCALARS),
+                   *(x for push in self.pushes for x in (push.time, *push.impulse))]
+        return not any(isinstance(x, tuple) for x in numbers)
 
     def draw(self, rng: np.random.Generator) -> PerturbConfig:
         """One plant of the family: every range replaced by a uniform draw from `rng`."""
-        scalars = ("payload", "mass_scale", "gain_scale", "qpos_noise", "qvel_noise")
         return self.model_copy(update={
             "friction": {patch: _pick(scale, rng) for patch, scale in self.friction.items()},
-            **{name: _pick(getattr(self, name), rng) for name in scalars},
+            **{name: _pick(getattr(self, name), rng) for name in _SCALARS},
             "pushes": [push.model_copy(update={"time": _pick(push.time, rng),
                                                "impulse": tuple(_pick(x, rng) for x in push.impulse)})
                        for push in self.pushes]})
+
+
+_SCALARS = ("payload", "mass_scale", "gain_scale", "qpos_noise", "qvel_noise")
+"""The perturbation's single numbers, in the order `PerturbConfig.draw` draws them (after friction)."""
 
 
 def read_perturb_file(path: str) -> PerturbConfig:
