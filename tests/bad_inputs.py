@@ -140,6 +140,8 @@ CASES = [
     Case("perturb unknown patch", ["replay", "{result}", "--perturb", "{tmp}/p.yaml"],
          "perturb.friction: 'wall' is not a patch of scene 'flat'", {"p.yaml": "friction: {wall: 0.5}\n"},
          needs_result=True),
+    Case("replay json folder missing", ["replay", "{result}", "--json", "{tmp}/none/r.json"],
+         "--json: the folder", needs_result=True),
 ]
 
 

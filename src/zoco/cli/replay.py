@@ -10,7 +10,7 @@ from typing import Any
 import typer
 from rich.markup import escape
 
-from zoco.cli.terminal import console
+from zoco.cli.terminal import console, fail
 from zoco.files import replacing
 from zoco.outputs.results import load_result
 from zoco.plant import PerturbConfig, read_perturb_file, robustness
@@ -28,6 +28,8 @@ def replay(
 ) -> None:
     """Replay DIRECTORY's servo targets open loop on perturbed plants: per draw the realized contact
     error, whether the robot fell and how far it went, then how many draws it survived."""
+    if json_file and not json_file.parent.is_dir():
+        fail(f"--json: the folder {json_file.parent} does not exist")
     settings = read_perturb_file(str(perturb)) if perturb else PerturbConfig()
     loaded = load_result(directory)
     records = robustness(loaded.problem, loaded.traj["ctrl"], settings, draws, seed)
@@ -44,8 +46,11 @@ def replay(
     typer.echo(f"survived {survived} of {draws} without falling; contact error mean {statistics.fmean(errors):.4f}, "
                f"worst {max(errors):.4f}")
     if json_file:
-        with replacing(json_file) as tmp:
-            tmp.write_text(json.dumps(records, indent=1))
+        try:
+            with replacing(json_file) as tmp:
+                tmp.write_text(json.dumps(records, indent=1))
+        except OSError as err:
+            fail(f"cannot write {json_file}: {err.strerror or err}")
 
 
 def _changed(drawn: dict[str, Any]) -> str:
