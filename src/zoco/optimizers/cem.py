@@ -30,21 +30,15 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from zoco.optimizers.base import OptimizerConfig
-from zoco.optimizers.gaussian import EliteOptimizer, Gaussian
+from zoco.optimizers.gaussian import EliteConfig, EliteOptimizer, Gaussian
 
 
-class CEMConfig(OptimizerConfig):
+class CEMConfig(EliteConfig):
     """Cross-entropy method settings (Table I defaults)."""
 
     name: Literal["cem"] = "cem"
-    elite_fraction: float = Field(0.05, gt=0, le=1, description="rho, the share of samples in the elite set")
     beta_mean: float = Field(0.99, ge=0, le=1, description="beta_mu, weight of the elites' mean in the update")
     beta_cov: float = Field(0.3, ge=0, le=1, description="beta_Sigma, weight of the elites' variance")
-    min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
-    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
-    keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
-                               "iteration with its known cost (iCEM's memory; 0: none, the paper)")
 
 
 class CEM(EliteOptimizer):

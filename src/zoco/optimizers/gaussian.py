@@ -7,8 +7,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 
-from zoco.optimizers.base import Optimizer
+from zoco.optimizers.base import Optimizer, OptimizerConfig
 
 
 @dataclass
@@ -95,9 +96,19 @@ class GaussianOptimizer(Optimizer):
         return Gaussian(mean, var)
 
 
+class EliteConfig(OptimizerConfig):
+    """The settings of an optimizer that refits a Gaussian to its elite set (`EliteOptimizer`)."""
+
+    elite_fraction: float = Field(0.05, gt=0, le=1, description="rho, the share of samples in the elite set")
+    min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
+    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
+    keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
+                               "iteration with its known cost (iCEM's memory; 0: none, the paper)")
+
+
 class EliteOptimizer(GaussianOptimizer):
-    """A Gaussian optimizer that refits to its elite set (settings with ``elite_fraction`` and
-    ``keep_elites``): subclasses say how, in `fit`."""
+    """A Gaussian optimizer that refits to its elite set (its settings an `EliteConfig`): subclasses
+    say how, in `fit`."""
 
     def fit(self, state: Gaussian, elites: np.ndarray, elite_costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The next mean and variance from `elites (m, d...)`, lowest cost first."""

@@ -29,24 +29,18 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import Field
 
-from zoco.optimizers.base import OptimizerConfig
-from zoco.optimizers.gaussian import EliteOptimizer, Gaussian
+from zoco.optimizers.gaussian import EliteConfig, EliteOptimizer, Gaussian
 
 
-class MomentumCEMConfig(OptimizerConfig):
+class MomentumCEMConfig(EliteConfig):
     """Momentum CEM settings."""
 
     name: Literal["mcem"] = "mcem"
-    elite_fraction: float = Field(0.05, gt=0, le=1, description="rho, the share of samples in the elite set")
     momentum: float = Field(0.5, ge=0, lt=1, description="gamma of the mean's step gamma / (1 - gamma) toward the "
                             "elites (0.5: onto them; more: past them)")
     cov_momentum: float = Field(0.25, ge=0, lt=1, description="gamma of the variance's step toward the elites'")
     temperature: Optional[float] = Field(None, gt=0, description="tau, elite weights exp(-c~/tau) over the elite "
                                          "costs scaled to [0, 1]; none: equal weights")
-    min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
-    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
-    keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the "
-                               "next iteration with its known cost (iCEM's memory)")
 
 
 def elite_weights(costs: np.ndarray, temperature: float | None) -> np.ndarray:
