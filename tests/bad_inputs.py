@@ -142,6 +142,18 @@ CASES = [
          needs_result=True),
     Case("replay json folder missing", ["replay", "{result}", "--json", "{tmp}/none/r.json"],
          "--json: the folder", needs_result=True),
+    # ---- closed loop
+    Case("mpc knots above horizon", ["mpc", "trot", "--horizon", "4", "--knots", "6", "-q"],
+         "knots (6) must be at most horizon (4)"),
+    Case("mpc task and track", ["mpc", "trot", "--track", "{result}", "-q"],
+         "name a task or --track a result, not both", needs_result=True),
+    Case("mpc gpu backend", ["mpc", "trot", "-q", "-c", "{tmp}/m.yaml"], "zoco mpc plans on the cpu backend",
+         {"m.yaml": "solve: {backend: mjx}\n"}),
+    Case("mpc file not a mapping", ["mpc", "trot", "-q", "-c", "{tmp}/m.yaml"], "expected a mapping of mpc settings",
+         {"m.yaml": "- 1\n"}),
+    Case("mpc unknown setting", ["mpc", "trot", "-q", "-c", "{tmp}/m.yaml"], "horizn: Extra inputs are not permitted",
+         {"m.yaml": "horizn: 30\n"}),
+    Case("mpc track missing", ["mpc", "--track", "{tmp}/none", "-q"], "is not a result directory"),
 ]
 
 

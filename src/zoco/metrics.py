@@ -49,4 +49,5 @@ def summarize(result: SolveResult) -> dict[str, Any]:
         "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
     }
     summary.update(p.task.metrics(traj, p.compiled))
+    summary.update(result.extra)
     return summary

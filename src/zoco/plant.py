@@ -38,6 +38,7 @@ from zoco.metrics import FALLEN
 from zoco.problem import Problem
 from zoco.robots.base import BASE_POS
 from zoco.settings import Strict, problems
+from zoco.stance import STATE_SPEC
 
 
 def _as_range(value: Any) -> float | tuple[float, float]:
@@ -185,6 +186,8 @@ class Plant:
         self._targets = deque([stance.ctrl.copy() for _ in range(self.perturb.delay)])
         self.sensordata: list[np.ndarray] = []
         """Sensor values of every step; those recorded by step k describe the state before it."""
+        self.qpos, self.qvel = [self.data.qpos.copy()], [self.data.qvel.copy()]
+        """The states x_0, x_1, ... the plant went through."""
 
     def step(self, ctrl: np.ndarray) -> None:
         """One control step with servo targets `ctrl (nu,)` (applied `delay` steps later)."""
@@ -195,41 +198,56 @@ class Plant:
             self.data.xfrc_applied[body, :3] += force
         mujoco.mj_step(self.model, self.data)
         self.sensordata.append(self.data.sensordata.copy())
+        self.qpos.append(self.data.qpos.copy())
+        self.qvel.append(self.data.qvel.copy())
         self.steps += 1
+
+    def execution(self) -> Execution:
+        """What the plant did so far (one more step, holding the last targets, senses the contacts
+        of the last state, as the rollouts do; the plant is done after it)."""
+        steps = self.steps
+        self.step(self._targets[-1] if self._targets else self.data.ctrl.copy())
+        touching, robot_contacts = self.problem.compiled.read_contacts(np.array(self.sensordata[1:]))
+        # MuJoCo resets a diverging simulation to time 0: the clock tells.
+        diverged = abs(self.data.time - self.problem.stance.state[0] - self.steps * self.model.opt.timestep) > 1e-6
+        return Execution(np.array(self.qpos[:steps + 1]), np.array(self.qvel[:steps + 1]), touching, robot_contacts,
+                         bool(diverged))
+
+    def state(self) -> np.ndarray:
+        """The full physics state (as `zoco.stance.Stance.state`)."""
+        state = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, state, STATE_SPEC)
+        return state
 
     def observe(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """The state a planner sees: qpos and qvel with the perturbation's noise (the base's
         quaternion renormalized)."""
         qpos = self.data.qpos + rng.normal(0.0, self.perturb.qpos_noise, self.model.nq)
         qvel = self.data.qvel + rng.normal(0.0, self.perturb.qvel_noise, self.model.nv)
-        qpos[3:7] /= np.linalg.norm(qpos[3:7])
+        if self.perturb.qpos_noise:
+            qpos[3:7] /= np.linalg.norm(qpos[3:7])
         return qpos, qvel
 
 
 @dataclass
 class Execution:
     """What a plant did: qpos `(T + 1, nq)` and qvel `(T + 1, nv)` from x_0, touching
-    `(T, n_ee, n_patches)` of x_1..x_T, and whether the simulation diverged."""
+    `(T, n_ee, n_patches)` and robot_contacts `(T, n_robot_patches)` of x_1..x_T, and whether the
+    simulation diverged."""
 
     qpos: np.ndarray
     qvel: np.ndarray
     touching: np.ndarray
+    robot_contacts: np.ndarray
     diverged: bool
 
 
 def replay(problem: Problem, ctrl: np.ndarray, perturb: PerturbConfig | None = None) -> Execution:
     """Servo targets `ctrl (T, nu)` executed open loop on the plant of `perturb` (fixed)."""
     plant = Plant(problem, perturb)
-    qpos, qvel = [plant.data.qpos.copy()], [plant.data.qvel.copy()]
     for target in ctrl:
         plant.step(target)
-        qpos.append(plant.data.qpos.copy())
-        qvel.append(plant.data.qvel.copy())
-    plant.step(ctrl[-1])  # the contacts of x_T are sensed by the next step, as in the rollouts
-    touching, _ = problem.compiled.read_contacts(np.array(plant.sensordata[1:]))
-    # MuJoCo resets a diverging simulation to time 0: the clock tells.
-    diverged = abs(plant.data.time - problem.stance.state[0] - plant.steps * plant.model.opt.timestep) > 1e-6
-    return Execution(np.array(qpos), np.array(qvel), touching, bool(diverged))
+    return plant.execution()
 
 
 def outcome(problem: Problem, execution: Execution) -> dict[str, Any]:

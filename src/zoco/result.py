@@ -46,6 +46,8 @@ class SolveResult:
     cost and contact errors at its end."""
     phase_time_s: list[float] = field(default_factory=list)
     """Wall time of each phase."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Numbers the producer adds to metrics.json (`zoco mpc`'s closed-loop numbers)."""
 
     @property
     def config(self) -> SolveConfig:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import typer
 from typer.core import TyperGroup
 
-from zoco.cli import batch, pictures, replay, solve
+from zoco.cli import batch, mpc, pictures, replay, solve
 from zoco.cli.terminal import fail
 
 
@@ -43,6 +43,7 @@ app.command("render")(pictures.render)
 app.command("view")(pictures.view)
 app.command("report")(pictures.report)
 app.command("replay")(replay.replay)
+app.command("mpc")(mpc.mpc)
 app.command("batch")(batch.batch)
 app.add_typer(batch.dataset_app, name="dataset")
 

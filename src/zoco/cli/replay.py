@@ -20,8 +20,8 @@ _DEFAULTS = PerturbConfig().model_dump(mode="json")
 
 def replay(
     directory: Path = typer.Argument(..., help="result directory of `zoco solve`"),
-    perturb: Path = typer.Option(None, "--perturb", help="perturb file (YAML; docs/plant.md) [default: none, the "
-                                 "model the trajectory was optimized on]"),
+    perturb: Path = typer.Option(None, "--perturb", help="perturb file (YAML; docs/plant.md) (default none, the "
+                                 "model the trajectory was optimized on)"),
     draws: int = typer.Option(1, "--draws", min=1, max=100_000, help="plants drawn from the file's ranges"),
     seed: int = typer.Option(0, "--seed", min=0, help="seed of the draws"),
     json_file: Path = typer.Option(None, "--json", help="also write one record per draw to this JSON file"),

@@ -46,11 +46,11 @@ def solve(
     samples: Optional[int] = typer.Option(None, "--samples", "-n", help="N, samples per iteration"),
     iterations: Optional[int] = typer.Option(None, "--iterations", "-k", help="K, iterations"),
     seed: Optional[int] = typer.Option(None, "--seed", help="random seed"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result directory [default: runs/TASK-seedS-TIME]"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result directory (default runs/TASK-seedS-TIME)"),
     config_file: Optional[Path] = typer.Option(None, "--config", "-c", help="YAML config (any subset of fields)"),
     optimizer: Optional[str] = typer.Option(None, "--optimizer", help="optimizer (see `zoco optimizers`)"),
     robot: Optional[str] = typer.Option(None, "--robot", help="robot name (see `zoco robots`) or robot file (.yaml)"),
-    threads: Optional[int] = typer.Option(None, "--threads", help="rollout threads [default: all cores]"),
+    threads: Optional[int] = typer.Option(None, "--threads", help="rollout threads (default all cores)"),
     backend: Optional[str] = typer.Option(None, "--backend", help="rollout backend: cpu, mjx, warp or auto (a GPU "
                                           "backend if a GPU is present, else cpu)"),
     plan: Optional[Path] = typer.Option(None, "--plan", help="contact plan file (YAML/JSON) replacing the task's"),

@@ -60,16 +60,19 @@ def check_out(out: Path, force: bool = False) -> None:
         raise ValueError(f"cannot write the result to {out}: {err.strerror} ({parent})") from None
 
 
-def write_result(result: SolveResult, out: Path, force: bool = False) -> dict:
+def write_result(result: SolveResult, out: Path, force: bool = False, extra: dict[str, str] | None = None) -> dict:
     """Write every output of `result` into the result directory `out`, atomically (module
-    docstring); returns the metrics. An existing result at `out` is replaced only with `force`."""
+    docstring), with the `extra` files (name -> text) beside them; returns the metrics. An existing
+    result at `out` is replaced only with `force`."""
     check_out(out, force)
     parent = out.absolute().parent
     staging = parent / f".{out.name}.{os.getpid()}.partial"
     staging.mkdir()
     try:
         summary = _write_files(result, staging)
-        write_manifest(staging, list(RESULT_FILES))
+        for name, text in (extra or {}).items():
+            (staging / name).write_text(text)
+        write_manifest(staging, [*RESULT_FILES, *(extra or {})])
         if out.exists():
             old = parent / f".{out.name}.{os.getpid()}.old"
             os.replace(out, old)

@@ -58,8 +58,17 @@ def contact_chart(planned: np.ndarray, realized: np.ndarray, end_effectors, patc
     plt.close(fig)
 
 
+def _series(per_plan: bool) -> tuple:
+    """The convergence chart's lines: (cost column, contact-error column, label, style)."""
+    if per_plan:
+        return (("best_cost", "mean_contact_error", "each plan's best", "-"),)
+    return (("iteration_best_cost", "iteration_mean_contact_error", "iteration best", ":"),
+            ("best_cost", "mean_contact_error", "best so far", "-"))
+
+
 def write_convergence(history: list[dict[str, float]], path: Path, title: str = "") -> None:
-    """Cost (best so far and the iteration's best) and mean contact error per iteration."""
+    """Cost (best so far and the iteration's best) and mean contact error per iteration; for a
+    closed-loop run (`zoco mpc`, one row per plan, each plan its own problem), each plan's best."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,22 +77,24 @@ def write_convergence(history: list[dict[str, float]], path: Path, title: str = 
 
     if not history:
         raise ValueError("history.csv is empty: no iterations to plot")
+    per_plan = "replan_ms" in history[0]
+    x_label = "plan" if per_plan else "iteration"
     it = np.array([r["iteration"] for r in history])
     fig, (ax_cost, ax_err) = plt.subplots(1, 2, figsize=(9, 3.4), dpi=120)
     marker = "o" if len(it) < 30 else None
-    for key, label, style in (("iteration_best_cost", "iteration best", ":"), ("best_cost", "best so far", "-")):
-        ax_cost.plot(it, [r[key] for r in history], style, marker=marker, ms=3, label=label)
-    costs = np.array([r["iteration_best_cost"] for r in history] + [r["best_cost"] for r in history])
+    costs = []
+    for cost_key, error_key, label, style in _series(per_plan):
+        ax_cost.plot(it, [r[cost_key] for r in history], style, marker=marker, ms=3, label=label)
+        costs += [r[cost_key] for r in history]
+        if error_key in history[0]:
+            ax_err.plot(it, [r[error_key] for r in history], style, marker=marker, ms=3, label=label)
+    costs = np.array(costs)
     costs = costs[np.isfinite(costs)]
     if costs.size and costs.min() > 0 and costs.max() > 10 * costs.min():
         ax_cost.set_yscale("log")
-    ax_cost.set(xlabel="iteration", ylabel="cost", title="cost")
-    for key, label, style in (("iteration_mean_contact_error", "iteration best", ":"),
-                              ("mean_contact_error", "best so far", "-")):
-        if key in history[0]:
-            ax_err.plot(it, [r[key] for r in history], style, marker=marker, ms=3, label=label)
+    ax_cost.set(xlabel=x_label, ylabel="cost", title="cost")
     errors = [r.get(k, 0.0) for r in history for k in ("mean_contact_error", "iteration_mean_contact_error")]
-    ax_err.set(xlabel="iteration", ylabel="mean contact error", title="mean contact error",
+    ax_err.set(xlabel=x_label, ylabel="mean contact error", title="mean contact error",
                ylim=(0, max(0.05, 1.25 * max(errors))))
     for ax in (ax_cost, ax_err):
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))

@@ -70,6 +70,11 @@ class RolloutBackend(abc.ABC):
         backend skip copying the controls into its own input buffer."""
         return np.empty((n, self.horizon, self.compiled.model.nu))
 
+    def restart(self, stance: Stance) -> None:
+        """Roll out from `stance` from now on (receding-horizon planning, `zoco.mpc`)."""
+        raise ValueError(f"the {self.name} backend cannot restart its rollouts from a new state; zoco mpc plans "
+                         "on the cpu backend (--backend cpu)")
+
     def close(self) -> None:  # noqa: B027 - a backend without threads or buffers has nothing to release
         """Release threads and buffers."""
 

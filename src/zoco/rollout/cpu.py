@@ -32,7 +32,14 @@ class CpuRollout(RolloutBackend):
         self._pool = mj_rollout.Rollout(nthread=self.threads)
         self._nstate = mujoco.mj_stateSize(model, STATE_SPEC)
         self._batch = 0
-        self._expected_time = stance.state[0] + model.opt.timestep * np.arange(1, horizon + 2)
+        self.restart(stance)
+
+    def restart(self, stance):
+        self.stance = stance
+        if self._batch:
+            self._initial[:] = stance.state
+            self._warmstart[:] = stance.warmstart
+        self._expected_time = stance.state[0] + self._model.opt.timestep * np.arange(1, self.horizon + 2)
 
     def _allocate(self, n: int) -> None:
         if n == self._batch:
