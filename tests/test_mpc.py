@@ -145,3 +145,14 @@ def test_the_help_names_the_defaults_it_runs_with():
     assert f"N per plan (default {PLANNER['optimizer']['samples']})" in shown
     assert f"steps between plans (default {MpcConfig.model_fields['replan'].default})" in shown
     assert "(default all cores)" in " ".join(runner.invoke(app, ["solve", "--help"], terminal_width=200).output.split())
+
+
+@pytest.mark.parametrize("optimizer", ["cem", "mcem", "mppi", "cmaes"])
+def test_every_optimizer_plans_closed_loop(optimizer):
+    if optimizer == "cmaes":
+        pytest.importorskip("cma")
+    s = mpc_settings("trot", {"horizon": 20, "knots": 3, "replan": 10, "duration": 0.2},
+                     {**SMALL, "optimizer": {"name": optimizer, "samples": 8, "iterations": 1}})
+    _, result = run(s)
+    assert result.extra["mpc"]["plans"] == 2 and result.best.qpos.shape[0] == 20
+    assert result.phases[0]["iterations"] == 2
