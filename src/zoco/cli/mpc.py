@@ -119,15 +119,20 @@ def _solve_changes(optimizer: str | None, samples: int | None, iterations: int |
 
 
 def _run(loop, settings, problem, course, quiet: bool):
-    total = problem.config.horizon
+    """The loop with progress: a bar on a terminal, else (a log) one plain line every 10 s."""
+    total, logged = problem.config.horizon, [time.monotonic()]
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
-                  TimeRemainingColumn(), console=console, disable=quiet, transient=True) as bar:
+                  TimeRemainingColumn(), console=console, disable=quiet or not console.is_terminal,
+                  transient=True) as bar:
         job = bar.add_task("planning", total=total)
 
         def update(row: dict[str, float]) -> None:
-            bar.update(job, completed=int(row["step"]),
-                       description=f"plan {int(row['iteration'])}: {row['replan_ms']:.0f} ms, contact error "
-                                   f"{row['mean_contact_error']:.3f}")
+            line = (f"plan {int(row['iteration'])} at step {int(row['step'])}/{total}: {row['replan_ms']:.0f} ms, "
+                    f"contact error {row['mean_contact_error']:.3f}")
+            bar.update(job, completed=int(row["step"]), description=line)
+            if not quiet and not console.is_terminal and time.monotonic() - logged[0] >= 10.0:
+                logged[0] = time.monotonic()
+                console.print(line, highlight=False)
         try:
             with sigterm_as_ctrl_c():
                 return loop.run(settings, problem, course, update)
