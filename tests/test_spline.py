@@ -59,3 +59,11 @@ def test_invalid_knot_counts_are_rejected():
         interpolation_matrix(1, 10)
     with pytest.raises(ValueError, match="at most one knot per step"):
         interpolation_matrix(11, 10)
+
+
+def test_fit_recovers_the_knots_of_a_spline_and_clips_to_the_range():
+    ctrl_range = np.array([[-1.0, 1.0], [0.0, 2.0]])
+    controls = KnotControls(ctrl_range, 5, 40)
+    knots = np.random.default_rng(0).uniform(-0.5, 0.5, (5, 2))
+    np.testing.assert_allclose(controls.fit(controls.to_ctrl(knots[None])[0]), knots, atol=1e-12)
+    assert controls.fit(np.full((40, 2), 5.0)).max() == 1.0  # beyond the range: the knots' bound

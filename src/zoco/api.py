@@ -52,6 +52,13 @@ OPTIMIZER_SHORTCUTS = {"samples": "samples", "iterations": "iterations", "optimi
 def apply_overrides(config: SolveConfig, overrides: dict[str, Any]) -> SolveConfig:
     """`config` with keyword shortcuts (samples, iterations, optimizer -> optimizer.*) and top-level
     fields applied; None values are left out."""
+    changes = override_changes(overrides)
+    return config.updated(changes) if changes else config
+
+
+def override_changes(overrides: dict[str, Any]) -> dict[str, Any]:
+    """Keyword shortcuts and top-level fields as config changes in a config file's form (the
+    shortcuts under ``optimizer:``); None values are left out."""
     changes: dict[str, Any] = {}
     for key, value in overrides.items():
         if value is None:
@@ -60,4 +67,4 @@ def apply_overrides(config: SolveConfig, overrides: dict[str, Any]) -> SolveConf
             changes.setdefault("optimizer", {})[OPTIMIZER_SHORTCUTS[key]] = value
         else:
             changes[key] = value
-    return config.updated(changes) if changes else config
+    return changes

@@ -168,11 +168,15 @@ def _execute(plant: Plant, executed: np.ndarray, ctrl: np.ndarray, origin: int, 
 
 @dataclass
 class _Window:
-    """One plan: its solve, its servo targets `(H, nu)` and the wall time it took."""
+    """One plan: its solve and the wall time it took."""
 
     solved: SolveResult
-    ctrl: np.ndarray
     seconds: float
+
+    @property
+    def ctrl(self) -> np.ndarray:
+        """The plan's servo targets `(H, nu)`."""
+        return self.solved.best.ctrl
 
     def record(self, index: int, step: int, start: float) -> dict[str, float]:
         best, pairs = self.solved.best, self.solved.problem.plan.patch.size
@@ -191,7 +195,6 @@ class _Planner:
         self.config = problem.config.updated({"horizon": h, "knots": s})
         self.controls = KnotControls(problem.compiled.robot.ctrl_range, s, h)
         self.backend = CpuRollout(problem.compiled, problem.stance, h, self.config.threads)
-        self.fit = np.linalg.pinv(self.controls.matrix)  # (s, H): least-squares knots of H controls
         self.last: tuple[int, np.ndarray] | None = None  # (step, normalized knots) of the last plan
         self.stage_time = dict.fromkeys(solver.STAGES, 0.0)
         self.iterations = 0
@@ -219,13 +222,12 @@ class _Planner:
         for name, t in solved.stage_time_s.items():
             self.stage_time[name] += t
         self.iterations += solved.iterations_done
-        return _Window(solved, solved.best.ctrl, seconds)
+        return _Window(solved, seconds)
 
     def _start(self, step: int) -> np.ndarray:
         """The optimizer's initial mean `(s, nu)` for a plan from `step`."""
         if self.course.nominal_ctrl is not None:
-            nominal = self.course.nominal_ctrl[step:step + self.settings.horizon]
-            return np.clip(self.fit @ self.controls.normalize(nominal), -1.0, 1.0)
+            return self.controls.fit(self.course.nominal_ctrl[step:step + self.settings.horizon])
         if self.last is None:
             return np.broadcast_to(self.controls.normalize(self.problem.stance.ctrl),
                                    (self.settings.knots, self.problem.model.nu)).copy()
@@ -245,8 +247,7 @@ def _result(problem: Problem, plant: Plant, ctrl: np.ndarray, history: list[dict
     rollout = RolloutResult(run_.qpos[None, 1:], run_.qvel[None, 1:], run_.touching[None], run_.robot_contacts[None],
                             np.array([run_.diverged]))
     scores = solver.score(problem, rollout, ctrl[None])
-    knots = np.clip(np.linalg.pinv(problem.controls.matrix) @ problem.controls.normalize(ctrl), -1.0, 1.0)
-    best = Best(float(scores.total[0]), knots, ctrl, run_.qpos[1:], run_.qvel[1:], run_.touching,
+    best = Best(float(scores.total[0]), problem.controls.fit(ctrl), ctrl, run_.qpos[1:], run_.qvel[1:], run_.touching,
                 run_.robot_contacts, scores.as_dict(0), int(scores.contact_errors[0]), len(history) - 1)
     settings = planner.settings
     replan_ms = np.array([row["replan_ms"] for row in history])

@@ -63,10 +63,18 @@ class KnotControls:
         self.matrix = interpolation_matrix(n_knots, horizon)
         self.n_knots = n_knots
         self.horizon = horizon
+        self._pinv: np.ndarray | None = None  # (s, T), for `fit`
 
     def normalize(self, ctrl: np.ndarray) -> np.ndarray:
         """`(..., nu)` servo targets -> normalized values."""
         return (ctrl - self.low) / self.half_span - 1.0
+
+    def fit(self, ctrl: np.ndarray) -> np.ndarray:
+        """`(T, nu)` servo targets -> the normalized knots `(s, nu)` whose spline reproduces them best
+        (least squares), clipped to [-1, 1]."""
+        if self._pinv is None:
+            self._pinv = np.linalg.pinv(self.matrix)
+        return np.clip(self._pinv @ self.normalize(ctrl), -1.0, 1.0)
 
     def to_ctrl(self, knots: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """`(N, s, nu)` normalized knots -> `(N, T, nu)` servo targets (written to `out` if given)."""

@@ -69,7 +69,7 @@ def mpc(
                   f"N={o.samples} K={o.iterations} per plan, horizon {settings.horizon} steps, replan every "
                   f"{settings.replan}, {problem.config.horizon} steps, "
                   f"{'real time' if settings.real_time else 'synchronous'} -> {escape(str(out))}", highlight=False)
-    result = _run(loop, settings, problem, course, quiet)
+    result = _run(settings, problem, course, quiet)
     if tracked:
         result.extra["track"] = loop.track_table(settings, problem, tracked.traj, result)
     m = write_result(result, out, force, {MPC_FILE: settings.to_yaml()})
@@ -108,18 +108,17 @@ def _setup(task: str | None, config_file: Path | None, perturb: Path | None, opt
 def _solve_changes(optimizer: str | None, samples: int | None, iterations: int | None, seed: int | None,
                    threads: int | None, robot: str | None) -> dict[str, Any]:
     """The planner-config changes the options make, in a config file's form."""
-    from zoco.robots.mjcf import is_robot_file
+    from zoco.api import override_changes
+    from zoco.robots.mjcf import absolute_robot
 
-    section = {k: v for k, v in {"name": optimizer, "samples": samples, "iterations": iterations}.items()
-               if v is not None}
-    if robot is not None and is_robot_file(robot):
-        robot = str(Path(robot).resolve())  # the saved mpc.yaml re-runs from any directory
-    top = {k: v for k, v in {"seed": seed, "threads": threads, "robot": robot}.items() if v is not None}
-    return top | ({"optimizer": section} if section else {})
+    return override_changes({"optimizer": optimizer, "samples": samples, "iterations": iterations, "seed": seed,
+                             "threads": threads, "robot": absolute_robot(robot)})
 
 
-def _run(loop, settings, problem, course, quiet: bool):
+def _run(settings, problem, course, quiet: bool):
     """The loop with progress: a bar on a terminal, else (a log) one plain line every 10 s."""
+    from zoco import mpc as loop
+
     total, logged = problem.config.horizon, [time.monotonic()]
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
                   TimeRemainingColumn(), console=console, disable=quiet or not console.is_terminal,

@@ -67,12 +67,11 @@ def solve(
 ) -> None:
     """Optimize a trajectory for TASK and write a result directory."""
     from zoco.outputs.results import check_out, write_result
-    from zoco.robots.mjcf import is_robot_file
+    from zoco.robots.mjcf import absolute_robot
 
-    if robot is not None and is_robot_file(robot):
-        robot = str(Path(robot).resolve())  # the saved config re-runs from any directory
-    overrides = {"samples": samples, "iterations": iterations, "robot": robot, "seed": seed, "threads": threads,
-                 "backend": backend, "plan_file": str(plan) if plan else None,  # saved as plan.yaml beside the result
+    overrides = {"samples": samples, "iterations": iterations, "robot": absolute_robot(robot), "seed": seed,
+                 "threads": threads, "backend": backend,
+                 "plan_file": str(plan) if plan else None,  # saved as plan.yaml beside the result
                  # absolute, so the config saved with the result re-runs from any directory
                  "warm_start": str(warm_start.resolve()) if warm_start else None,
                  "refine": _refine_overrides(no_refine, refine_samples, refine_iterations)}

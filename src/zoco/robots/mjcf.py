@@ -59,6 +59,12 @@ def is_robot_file(robot: str) -> bool:
     return robot.endswith(SUFFIXES)
 
 
+def absolute_robot(robot: str | None) -> str | None:
+    """A robot file's path made absolute (so a saved config re-runs from any directory); a robot's
+    name, or None, as it is."""
+    return str(Path(robot).resolve()) if robot is not None and is_robot_file(robot) else robot
+
+
 @functools.lru_cache(maxsize=32)
 def _load(path: str, mtime_ns: int) -> MjcfRobot:
     return MjcfRobot(Path(path))
