@@ -19,12 +19,14 @@ TINY = ["--small", "--samples", "8", "--sweep", "8", "--trot-samples", "8", "--t
 
 @pytest.fixture(scope="module")
 def gpu_check():
+    sys.path.insert(0, str(SCRIPT.parent))  # as when it runs as a script: its report module beside it
     spec = importlib.util.spec_from_file_location("gpu_check", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses look their module up while the file executes
     spec.loader.exec_module(module)
     yield module
     del sys.modules[spec.name]
+    sys.path.remove(str(SCRIPT.parent))
 
 
 def _run(gpu_check, monkeypatch, out: Path, *backends: str) -> dict:
