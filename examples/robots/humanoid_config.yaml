@@ -4,3 +4,7 @@
 # standing still (contact error 0.350), 0.05 walked with 0.135 and 0.02 with 0.117 (docs/robots.md).
 robot: humanoid.yaml                      # relative to this file
 optimizer: {init_std: 0.02, min_std: 0.005}
+# So narrow a search leaves the walk's last swing, cut off by the horizon, untaken (0.0475 on
+# seeds 0-2 at the paper's budget); refining the last 4 knots at the default spread takes it
+# (0.0075-0.0100 for 5,120 more rollouts, docs/robots.md).
+refine: {free_knots: 4, iterations: 20}
