@@ -266,6 +266,5 @@ def main(argv: list[str] | None = None) -> dict:
     return report.data
 
 
-
 if __name__ == "__main__":
     main()

@@ -43,7 +43,6 @@ class Report:
         return result
 
 
-
 def machine() -> dict:
     info = {"python": platform.python_version(), "machine": platform.machine(), "cpu_count": os.cpu_count()}
     for name in ("jax", "jaxlib", "mujoco", "mujoco-mjx", "mujoco-warp", "warp-lang", "numpy"):
@@ -57,7 +56,6 @@ def machine() -> dict:
     except Exception as err:  # a broken JAX is what this check reports
         info["jax_devices"] = f"error: {err}"
     return info
-
 
 
 COLUMNS = {
