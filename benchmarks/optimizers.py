@@ -81,8 +81,8 @@ def run(label: str, optimizer: dict, gait: str, seed: int, budget: int, threads:
     summary = summarize(solver.run(zoco.build_problem(config)))
     record = {"optimizer": label, "settings": optimizer, "gait": gait, "seed": seed, "rollouts": budget,
               "samples": samples, "iterations": iterations, "mean_contact_error": summary["mean_contact_error"],
-              "distance_m": summary["distance_m"], "cost": summary["final_cost"],
-              "wall_time_s": summary["wall_time_s"]}
+              "contact_error_kinds": summary["contact_error_kinds"], "distance_m": summary["distance_m"],
+              "cost": summary["final_cost"], "wall_time_s": summary["wall_time_s"]}
     print(f"{label:8s} {gait:6s} seed {seed} {budget:>6d} rollouts: contact error {record['mean_contact_error']:.4f} "
           f"cost {record['cost']:.1f} ({record['wall_time_s']:.0f} s)", flush=True)
     return record

@@ -206,6 +206,8 @@ def test_report_is_self_contained(rendered):
     assert ("data:video/mp4" in page) == ("video.mp4" in summary["files"])
     metrics = json.loads((out / "metrics.json").read_text())
     assert f"{metrics['mean_contact_error']:.3f}" in page
+    missed = metrics["contact_error_kinds"]["missed"]
+    assert f"<th>contact errors: missed</th><td>{missed}</td>" in page
 
 
 def test_report_without_renders_says_what_is_missing(solved, tmp_path):

@@ -45,6 +45,9 @@ def test_zoco_solve_trot_writes_every_output(trot_run):
     assert traj["knots"].shape == (20, 12) and traj["realized_patch"].shape == (200, 4)
     errors = (traj["realized_patch"] != traj["planned_patch"]).sum()
     assert errors == metrics["contact_errors"]
+    assert sum(metrics["contact_error_kinds"].values()) == errors
+    assert metrics["contact_errors_per_end_effector"] == {
+        foot: int((traj["realized_patch"][:, i] != traj["planned_patch"][:, i]).sum()) for i, foot in enumerate(FEET)}
     history = (trot_run / "history.csv").read_text().splitlines()
     assert len(history) == 4 and history[0].startswith("iteration,phase,best_cost")
     config = yaml.safe_load((trot_run / "config.yaml").read_text())

@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from zoco.cost import contact_mismatch
+from zoco.plan import ContactPlan
 from zoco.result import SolveResult
 from zoco.robots.base import BASE_POS
 
@@ -48,6 +50,20 @@ def summarize(result: SolveResult) -> dict[str, Any]:
         "patch_contacts": {name: int((realized == j).sum()) for j, name in enumerate(names)},
         "stance": {"height_m": p.stance.height, "residual_speed": p.stance.residual_speed},
     }
+    summary.update(contact_error_breakdown(traj["touching"], p.plan))
     summary.update(p.task.metrics(traj, p.compiled))
     summary.update(result.extra)
     return summary
+
+
+def contact_error_breakdown(touching: np.ndarray, plan: ContactPlan) -> dict[str, dict[str, int]]:
+    """Where the contact errors of `touching (T, n_ee, n_patches)` are: `contact_error_kinds`, the
+    (step, end-effector) errors by kind: `missed` (planned on a patch, touching none), `wrong_patch`
+    (planned on a patch, touching only others) and `unplanned` (planned in the air, touching one);
+    and `contact_errors_per_end_effector`. Each sums to the contact error count."""
+    mismatch = contact_mismatch(touching[None], plan)[0]
+    touches = touching.any(axis=-1)
+    kinds = {"missed": mismatch & plan.contact & ~touches, "wrong_patch": mismatch & plan.contact & touches,
+             "unplanned": mismatch & ~plan.contact}
+    return {"contact_error_kinds": {kind: int(where.sum()) for kind, where in kinds.items()},
+            "contact_errors_per_end_effector": dict(zip(plan.end_effectors, map(int, mismatch.sum(axis=0))))}

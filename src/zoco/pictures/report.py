@@ -93,6 +93,8 @@ def _metrics_table(metrics: dict) -> str:
     rows = [(label, fmt.format(metrics[key])) for key, label, fmt in _METRICS if key in metrics]
     rows += [(f"cost term: {k}", f"{v:.3g}") for k, v in metrics.get("cost_terms", {}).items()]
     rows += [(f"contact steps on {k}", str(v)) for k, v in metrics.get("patch_contacts", {}).items()]
+    rows += [(f"contact errors: {k}", str(v)) for k, v in metrics.get("contact_error_kinds", {}).items()]
+    rows += [(f"contact errors of {k}", str(v)) for k, v in metrics.get("contact_errors_per_end_effector", {}).items()]
     return _table("Metrics", rows)
 
 
