@@ -52,6 +52,8 @@ CASES = [
          {"c.yaml": "knots: 1\n"}),
     Case("config zero timestep", [*SOLVE, "-c", "{tmp}/c.yaml"], "model.timestep: Input should be greater than 0",
          {"c.yaml": "model: {timestep: 0}\n"}),
+    Case("config negative contact damping", [*SOLVE, "-c", "{tmp}/c.yaml"],
+         "model.contact_dampratio: Input should be greater than 0", {"c.yaml": "model: {contact_dampratio: -1}\n"}),
     Case("config other task", [*SOLVE, "-c", "{tmp}/c.yaml"], "is a config for task 'gap', not 'trot'",
          {"c.yaml": "task: gap\n"}),
     Case("config missing file", [*SOLVE, "-c", "{tmp}/none.yaml"], "cannot read config file"),

@@ -107,7 +107,7 @@ def test_explicit_contact_pairs_change_no_contacts(flat, go2, monkeypatch):
     assert not compiled.model.geom_contype.any() and not compiled.model.geom_conaffinity.any()
     paired_gap = scene_compile.build(gap_scene(), go2)
     assert paired_gap.model.npair == 5 * len(PATCHES)
-    monkeypatch.setattr(scene_compile, "_collide_by_pairs", lambda spec: None)
+    monkeypatch.setattr(scene_compile, "_collide_by_pairs", lambda spec, dampratio: None)
     filtered, filtered_gap = scene_compile.build(flat_scene(), go2), scene_compile.build(gap_scene(), go2)
     assert filtered.model.npair == 0 and filtered.model.geom_contype.any()
     rng = np.random.default_rng(0)
@@ -162,3 +162,28 @@ def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
         touching, mirrored_touching = result.touching
         np.testing.assert_array_equal(mirrored_touching[:, _MIRRORED_LEGS][..., swapped], touching)
         assert not touching.all()  # a foot lifts
+
+
+def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
+    """Dropped 5 cm with its servos holding the stance, the Go2's feet bounce off the floor after
+    they land at MuJoCo's default damping ratio and stay down at `model.contact_dampratio` 3."""
+    import dataclasses
+
+    from zoco import stance as stances
+    from zoco.scenes import flat_scene
+    from zoco.scenes.compile import build
+    from zoco.settings import ModelConfig
+
+    off_after_landing = {}
+    for dampratio in (None, 3.0):
+        compiled = build(flat_scene(), go2, ModelConfig(contact_dampratio=dampratio))
+        np.testing.assert_array_equal(compiled.model.pair_solref, [[0.02, dampratio or 1.0]] * 5)
+        stance = stances.settle(compiled)
+        state = stance.state.copy()
+        state[1 + 2] += 0.05  # the base's height in the full physics state (time first)
+        with create_backend("cpu", compiled, dataclasses.replace(stance, state=state), 60, threads=1) as backend:
+            touching = backend.rollout(_hold(stance, 60)).touching[0].any(axis=-1)  # (T, feet)
+        landed = touching.all(axis=1).argmax()
+        assert 0 < landed < 20
+        off_after_landing[dampratio] = int((~touching[landed:]).sum())
+    assert off_after_landing == {None: 4, 3.0: 0}

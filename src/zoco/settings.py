@@ -32,6 +32,9 @@ class ModelConfig(Strict):
                                      "Go2's feet_base: its feet and trunk)")
     foot_condim: Literal[1, 3, 4, 6] = Field(3, description="contact dimensionality of the end-effectors")
     foot_friction: float = Field(0.8, gt=0, description="sliding friction of the end-effectors")
+    contact_dampratio: Optional[float] = Field(None, gt=0, description="damping ratio (solref's second number) of "
+                                               "every robot-patch contact; None: the geoms' own, MuJoCo's default "
+                                               "1; 3 damps the feet's rebound after landings (docs/optimizers.md)")
     timestep: float = Field(0.01, gt=0)
     integrator: Literal[tuple(INTEGRATORS)] = "implicitfast"  # type: ignore[valid-type]
     cone: Literal[tuple(CONES)] = "pyramidal"  # type: ignore[valid-type]

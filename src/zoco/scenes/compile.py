@@ -88,7 +88,7 @@ def build(scene: Scene, robot: Robot, model: ModelConfig = ModelConfig(), visual
     robot's drawing-only shapes (for rendering; the physics is the same without them)."""
     spec = _spec(scene, model)
     robot.add_to(spec, model, visual)
-    _collide_by_pairs(spec)
+    _collide_by_pairs(spec, model.contact_dampratio)
     for label, (objtype, element) in zip(robot.end_effectors, robot.end_effector_elements(spec)):
         for patch in scene.patches:
             _add_found_sensor(spec, f"contact_{label}_{patch.name}", objtype, element, patch.name,
@@ -153,7 +153,7 @@ def _spec(scene: Scene, model: ModelConfig) -> mujoco.MjSpec:
     return spec
 
 
-def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
+def _collide_by_pairs(spec: mujoco.MjSpec, dampratio: float | None = None) -> None:
     """Turn every robot-geom x patch combination that contype/conaffinity let collide into an
     explicit contact pair, and switch the dynamic filtering off.
 
@@ -165,6 +165,7 @@ def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
     `mjFRICMIX_MAX` and `mjSOLMIX_AVERAGE`, equal per-geom solmix weights before 4.1; the larger
     margin and gap), so the contacts are the same: trajectories on the flat floor are bit-identical;
     where several contacts are active, their order in the contact list can change the last bits.
+    `dampratio`, if given, replaces the mixed solref's damping ratio in every pair.
     """
     patches = [g for g in spec.worldbody.geoms if g.contype or g.conaffinity]
     bodies = [g for g in spec.geoms if g.contype == ROBOT_CONTYPE]
@@ -181,6 +182,8 @@ def _collide_by_pairs(spec: mujoco.MjSpec) -> None:
                 condim, friction = max(geom.condim, patch.condim), np.maximum(geom.friction, patch.friction)
                 solref = 0.5 * (geom.solref + patch.solref)
                 solimp = 0.5 * (geom.solimp + patch.solimp)
+            if dampratio is not None:
+                solref = (solref[0], dampratio)
             spec.add_pair(geomname1=geom.name, geomname2=patch.name, condim=condim,
                           friction=(friction[0], friction[0], friction[1], friction[2], friction[2]),
                           solref=solref, solimp=solimp, margin=max(geom.margin, patch.margin),
