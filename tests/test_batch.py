@@ -161,6 +161,9 @@ def test_job_ids_of_a_zoco_0_1_spec_are_the_ids_0_1_gave():
     kept = parse_spec({"task": "trot", "base": {"cem": {"samples": 8, "iterations": 2, "keep_elites": 0.5}},
                        "grid": {"seed": [0]}})
     assert kept.jobs[0].job_id != spec.jobs[0].job_id
+    damped = parse_spec({"task": "trot", "base": {"cem": {"samples": 8, "iterations": 2},
+                                                  "model": {"contact_dampratio": 3.0}}, "grid": {"seed": [0]}})
+    assert damped.jobs[0].job_id != spec.jobs[0].job_id
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

@@ -259,6 +259,8 @@ def _gait(value: Any, current: dict[str, Any] | None, where: str) -> dict[str, A
 
 _CEM_SINCE_0_1 = {"keep_elites"}
 """CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
+_MODEL_SINCE_0_2 = {"contact_dampratio"}
+"""Model settings zoco 0.2 did not have: hashed likewise, so that 0.2's datasets resume too."""
 
 
 def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[str, Any] | None = None) -> str:
@@ -271,6 +273,9 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[st
     del data["threads"]
     if plan is not None:
         data["plan_file"] = plan
+    model_defaults = ModelConfig()
+    data["model"] = {k: v for k, v in data["model"].items()
+                     if k not in _MODEL_SINCE_0_2 or v != getattr(model_defaults, k)}
     if data["robot"] == DEFAULT_ROBOT:
         del data["robot"]
         if data["model"]["collision"] is None:
