@@ -273,20 +273,22 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[st
     del data["threads"]
     if plan is not None:
         data["plan_file"] = plan
-    model_defaults = ModelConfig()
-    data["model"] = {k: v for k, v in data["model"].items()
-                     if k not in _MODEL_SINCE_0_2 or v != getattr(model_defaults, k)}
+    data["model"] = _without_added_defaults(data["model"], _MODEL_SINCE_0_2, ModelConfig())
     if data["robot"] == DEFAULT_ROBOT:
         del data["robot"]
         if data["model"]["collision"] is None:
             data["model"]["collision"] = get_robot(DEFAULT_ROBOT).collision_sets[0]
     if data["optimizer"]["name"] == "cem":
         cem = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
-        defaults = CEMConfig()
-        data["cem"] = {k: v for k, v in cem.items() if k not in _CEM_SINCE_0_1 or v != getattr(defaults, k)}
+        data["cem"] = _without_added_defaults(cem, _CEM_SINCE_0_1, CEMConfig())
     if robustness is not None:
         data["robustness"] = robustness
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _without_added_defaults(section: dict[str, Any], added: set[str], defaults: Any) -> dict[str, Any]:
+    """`section` without the settings of `added` (newer than the hashed layout) that are at their defaults."""
+    return {k: v for k, v in section.items() if k not in added or v != getattr(defaults, k)}
 
 
 def _short(value: Any) -> str:
