@@ -12,7 +12,9 @@ variant, one panel per gait) are written beside it.
         [--gaits trot pronk bound] [--seeds 3 4 5] [--budgets 12800 51200 204800] [--json FILE]
 
 --variants-file is YAML, a label per variant and its ``optimizer:`` section (without samples and
-iterations), e.g. ``{cem-keep: {name: cem, keep_elites: 0.2}}``; the built-in labels are VARIANTS.
+iterations), e.g. ``{cem-keep: {name: cem, keep_elites: 0.2}}``, or its config sections by name when
+a variant changes more than the optimizer, e.g. ``{damped: {optimizer: {init_std: 0.3}, model:
+{contact_dampratio: 3.0}}}``; the built-in labels are VARIANTS.
 """
 
 from __future__ import annotations
@@ -39,21 +41,23 @@ VARIANTS = {
     "mcem": {"name": "mcem", "momentum": 0.6, "cov_momentum": 0.25, "temperature": 0.5, "keep_elites": 0.2},
     "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
     "cmaes": {"name": "cmaes"},
+    # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
+    "cem-damped": {"optimizer": {"name": "cem", "init_std": 0.3}, "model": {"contact_dampratio": 3.0}},
 }
 """Starting points, not yet tuned (docs/optimizers.md has what was measured): choose on seeds 0-2, report 3-5."""
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--variants", nargs="+", default=None, help="labels to run [default: all known]")
-    parser.add_argument("--variants-file", type=Path, help="YAML: label -> optimizer section")
+    parser.add_argument("--variants-file", type=Path, help="YAML: label -> optimizer section, or config sections")
     parser.add_argument("--gaits", nargs="+", default=list(PAPER))
     parser.add_argument("--seeds", type=int, nargs="+", default=[3, 4, 5])
     parser.add_argument("--budgets", type=int, nargs="+", default=[12800, 51200, 204800], choices=sorted(BUDGETS))
     parser.add_argument("--threads", type=int, default=default_threads())
     parser.add_argument("--json", type=Path, default=Path("runs/optimizers/records.json"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     variants = dict(VARIANTS) | (yaml.safe_load(args.variants_file.read_text()) if args.variants_file else {})
     labels = args.variants or list(variants)
     records = json.loads(args.json.read_text()) if args.json.exists() else []
@@ -74,12 +78,22 @@ def main() -> None:
     figure(chosen, labels, args.gaits, args.json.with_suffix(".png"))
 
 
-def run(label: str, optimizer: dict, gait: str, seed: int, budget: int, threads: int) -> dict:
+def sections(variant: dict) -> dict:
+    """A variant's config sections: an optimizer section alone is the ``optimizer`` one."""
+    return variant if "optimizer" in variant else {"optimizer": variant}
+
+
+def run(label: str, variant: dict, gait: str, seed: int, budget: int, threads: int) -> dict:
     samples, iterations = BUDGETS[budget]
+    changes = sections(variant)
+    optimizer = changes["optimizer"]
     config = zoco.get_task(gait).default_config().updated(
-        {"optimizer": {**optimizer, "samples": samples, "iterations": iterations}, "seed": seed, "threads": threads})
+        {**changes, "optimizer": {**optimizer, "samples": samples, "iterations": iterations}, "seed": seed,
+         "threads": threads})
     summary = summarize(solver.run(zoco.build_problem(config)))
-    record = {"optimizer": label, "settings": optimizer, "gait": gait, "seed": seed, "rollouts": budget,
+    others = {name: section for name, section in changes.items() if name != "optimizer"}
+    record = {"optimizer": label, "settings": optimizer, **({"other_settings": others} if others else {}),
+              "gait": gait, "seed": seed, "rollouts": budget,
               "samples": samples, "iterations": iterations, "mean_contact_error": summary["mean_contact_error"],
               "contact_error_kinds": summary["contact_error_kinds"], "distance_m": summary["distance_m"],
               "cost": summary["final_cost"], "wall_time_s": summary["wall_time_s"]}
