@@ -54,19 +54,9 @@ def main() -> None:
     configs = [("local", 1, 1), ("local", 2, 1), ("local", 1, 2)]
     with tempfile.TemporaryDirectory(prefix="zoco-bench-") as tmp:  # start the fork server outside the timings
         local_start = run_batch(spec(8, 1, 10), Path(tmp) / "warmup.h5", workers=1).startup_s
-    ray_start = None
-    if not args.no_ray:
-        try:
-            import ray
-        except ImportError:
-            print("ray is not installed (pip install -e '.[ray]'): local processes only")
-        else:
-            t0 = time.perf_counter()
-            ray.init(num_cpus=2, include_dashboard=False, logging_level="warning", log_to_driver=False)
-            # Start both Ray workers and import zoco in them once, as the fork server does locally.
-            ray.get([ray.remote(_import_zoco).options(num_cpus=1).remote() for _ in range(2)])
-            ray_start = time.perf_counter() - t0
-            configs += [("ray", 1, 1), ("ray", 2, 1)]
+    ray_start = None if args.no_ray else _start_ray()
+    if ray_start is not None:
+        configs += [("ray", 1, 1), ("ray", 2, 1)]
     n = len(batch.jobs)
     print(f"{n} jobs: N={args.samples} K={args.iterations} T={args.horizon}, "
           f"{args.samples * args.iterations * args.horizon} simulated steps each; "
@@ -98,8 +88,25 @@ def main() -> None:
           + (f"{ray_start:.1f} s" if ray_start is not None else "-"))
     first = next(iter(results.values()))
     print(f"identical trajectories in every configuration and round: {all(v == first for v in results.values())}")
+    _print_ratios({key: row["rate"] for key, row in best.items()})
+
+
+def _start_ray() -> float | None:
+    """Seconds to start a Ray instance with two warm workers; None without Ray."""
+    try:
+        import ray
+    except ImportError:
+        print("ray is not installed (pip install -e '.[ray]'): local processes only")
+        return None
+    t0 = time.perf_counter()
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning", log_to_driver=False)
+    # Start both Ray workers and import zoco in them once, as the fork server does locally.
+    ray.get([ray.remote(_import_zoco).options(num_cpus=1).remote() for _ in range(2)])
+    return time.perf_counter() - t0
+
+
+def _print_ratios(rate: dict[tuple[str, int, int], float]) -> None:
     print("ratios of jobs/h (best rounds):")
-    rate = {key: row["rate"] for key, row in best.items()}
     print(f"  local, 2 jobs x 1 thread vs 1 x 1 (ideal 2): {rate['local', 2, 1] / rate['local', 1, 1]:.2f}")
     print(f"  local, 2 jobs x 1 thread vs 1 job x 2 threads: {rate['local', 2, 1] / rate['local', 1, 2]:.2f}")
     if ("ray", 2, 1) in rate:
