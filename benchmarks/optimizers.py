@@ -34,6 +34,7 @@ from zoco.files import replacing
 from zoco.metrics import summarize
 from zoco.rollout.base import default_threads
 
+DAMPED = Path(__file__).parents[1] / "examples" / "configs" / "damped_contacts.yaml"
 BUDGETS = {12800: (128, 100), 25600: (256, 100), 51200: (512, 100), 204800: (1024, 200)}
 """Rollouts -> (N, K)."""
 VARIANTS = {
@@ -42,7 +43,7 @@ VARIANTS = {
     "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
     "cmaes": {"name": "cmaes"},
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
-    "cem-damped": {"optimizer": {"name": "cem", "init_std": 0.3}, "model": {"contact_dampratio": 3.0}},
+    "cem-damped": yaml.safe_load(DAMPED.read_text()),
 }
 """Starting points, not yet tuned (docs/optimizers.md has what was measured): choose on seeds 0-2, report 3-5."""
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
@@ -187,3 +189,19 @@ def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
         assert 0 < landed < 20
         off_after_landing[dampratio] = int((~touching[landed:]).sum())
     assert off_after_landing == {None: 4, 3.0: 0}
+
+
+def test_the_damped_contacts_example_config_solves_with_damped_contacts(tmp_path):
+    """examples/configs/damped_contacts.yaml, as docs/optimizers.md runs it, reaches the saved config."""
+    import yaml
+    from typer.testing import CliRunner
+
+    from zoco.cli import app
+
+    example = Path(__file__).parents[1] / "examples" / "configs" / "damped_contacts.yaml"
+    result = CliRunner().invoke(app, ["solve", "pronk", "-c", str(example), "-n", "4", "-k", "1", "--threads", "1",
+                                      "-o", str(tmp_path), "-q"])
+    assert result.exit_code == 0, result.output
+    saved = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    assert saved["model"]["contact_dampratio"] == 3.0 and saved["optimizer"]["init_std"] == 0.3
+    assert (saved["optimizer"]["name"], saved["optimizer"]["samples"]) == ("cem", 4)

@@ -1,0 +1,10 @@
+# Damped contacts and a wider first search: off the paper's physics, so not a default.
+#   zoco solve pronk -c examples/configs/damped_contacts.yaml
+# A damping ratio of 3 on every robot-patch contact stops the feet's rebound after a landing
+# (MuJoCo's default is 1); init_std 0.3 is the knots' first standard deviation (Table I: 0.15).
+# Measured on the pronk and bound (docs/optimizers.md): lower contact error than the defaults on
+# every seed tried; on the trot, worse on two of three seeds.
+model:
+  contact_dampratio: 3.0
+optimizer:
+  init_std: 0.3
