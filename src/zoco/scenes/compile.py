@@ -153,7 +153,7 @@ def _spec(scene: Scene, model: ModelConfig) -> mujoco.MjSpec:
     return spec
 
 
-def _collide_by_pairs(spec: mujoco.MjSpec, dampratio: float | None = None) -> None:
+def _collide_by_pairs(spec: mujoco.MjSpec, dampratio: float | None) -> None:
     """Turn every robot-geom x patch combination that contype/conaffinity let collide into an
     explicit contact pair, and switch the dynamic filtering off.
 
@@ -165,7 +165,7 @@ def _collide_by_pairs(spec: mujoco.MjSpec, dampratio: float | None = None) -> No
     `mjFRICMIX_MAX` and `mjSOLMIX_AVERAGE`, equal per-geom solmix weights before 4.1; the larger
     margin and gap), so the contacts are the same: trajectories on the flat floor are bit-identical;
     where several contacts are active, their order in the contact list can change the last bits.
-    `dampratio`, if given, replaces the mixed solref's damping ratio in every pair.
+    `dampratio`, unless None, replaces the mixed solref's damping ratio in every pair.
     """
     patches = [g for g in spec.worldbody.geoms if g.contype or g.conaffinity]
     bodies = [g for g in spec.geoms if g.contype == ROBOT_CONTYPE]
