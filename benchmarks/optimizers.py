@@ -39,13 +39,13 @@ BUDGETS = {12800: (128, 100), 25600: (256, 100), 51200: (512, 100), 204800: (102
 """Rollouts -> (N, K)."""
 VARIANTS = {
     "cem": {"name": "cem"},  # the paper's Table I
-    "mcem": {"name": "mcem", "momentum": 0.6, "cov_momentum": 0.25, "temperature": 0.5, "keep_elites": 0.2},
+    "mcem": {"name": "mcem", "momentum": 0.6},
     "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
     "cmaes": {"name": "cmaes"},
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
     "cem-damped": yaml.safe_load(DAMPED.read_text()),
 }
-"""Starting points, not yet tuned (docs/optimizers.md has what was measured): choose on seeds 0-2, report 3-5."""
+"""From the tuning runs on seeds 0-2 at 12.8k (docs/optimizers.md has what was tried); reported on seeds 3-5."""
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}
 
 

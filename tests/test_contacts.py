@@ -191,6 +191,28 @@ def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
     assert off_after_landing == {None: 4, 3.0: 0}
 
 
+def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
+    """MuJoCo keeps a contact's damping (2 / (d_width timeconst)) and divides its stiffness by the
+    damping ratio squared: at 1 the settled Go2 stands within its feet's margin above the floor,
+    at 3 (a ninth of the stiffness) its feet sink about 5 mm into it, at 5 (a 25th) about 16 mm."""
+    from zoco import stance as stances
+    from zoco.scenes import flat_scene
+    from zoco.scenes.compile import build
+    from zoco.settings import ModelConfig
+
+    depth_mm = {}
+    for dampratio in (None, 3.0, 5.0):
+        compiled = build(flat_scene(), go2, ModelConfig(contact_dampratio=dampratio))
+        data = mujoco.MjData(compiled.model)
+        mujoco.mj_setState(compiled.model, data, stances.settle(compiled).state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(compiled.model, data)
+        assert data.ncon == 4  # the four feet, nothing else
+        depth_mm[dampratio] = -1000 * data.contact.dist
+    assert np.all((depth_mm[None] < 0) & (depth_mm[None] > -1))  # above the floor, within the 1 mm margin
+    assert np.all((depth_mm[3.0] > 4.5) & (depth_mm[3.0] < 6))
+    assert np.all((depth_mm[5.0] > 14) & (depth_mm[5.0] < 18))
+
+
 def test_the_damped_contacts_example_config_solves_with_damped_contacts(tmp_path):
     """examples/configs/damped_contacts.yaml, as docs/optimizers.md runs it, reaches the saved config."""
     import yaml

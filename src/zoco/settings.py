@@ -34,7 +34,9 @@ class ModelConfig(Strict):
     foot_friction: float = Field(0.8, gt=0, description="sliding friction of the end-effectors")
     contact_dampratio: Optional[float] = Field(None, gt=0, description="damping ratio (solref's second number) of "
                                                "every robot-patch contact; None: the geoms' own, MuJoCo's default "
-                                               "1; 3 damps the feet's rebound after landings (docs/optimizers.md)")
+                                               "1. MuJoCo keeps the damping and divides the stiffness by its "
+                                               "square: 3 stops the feet's rebound after landings, and the "
+                                               "standing Go2 sinks 5 mm (docs/optimizers.md)")
     timestep: float = Field(0.01, gt=0)
     integrator: Literal[tuple(INTEGRATORS)] = "implicitfast"  # type: ignore[valid-type]
     cone: Literal[tuple(CONES)] = "pyramidal"  # type: ignore[valid-type]
