@@ -203,8 +203,7 @@ def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
     depth_mm = {}
     for dampratio in (None, 3.0, 5.0):
         compiled = build(flat_scene(), go2, ModelConfig(contact_dampratio=dampratio))
-        data = mujoco.MjData(compiled.model)
-        mujoco.mj_setState(compiled.model, data, stances.settle(compiled).state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        data = stances.settle(compiled).data(compiled.model)
         mujoco.mj_forward(compiled.model, data)
         assert data.ncon == 4  # the four feet, nothing else
         depth_mm[dampratio] = -1000 * data.contact.dist
