@@ -116,12 +116,13 @@ def table(records: list[dict], labels: list[str], gaits: list[str], budgets: lis
              "|---|---|" + "---|" * (len(budgets) + 1)]
     for gait in gaits:
         for label in labels:
-            cells, last = [], []
+            cells = []
             for budget in budgets:
                 runs = [r for r in records if (r["optimizer"], r["gait"], r["rollouts"]) == (label, gait, budget)]
                 errors = [r["mean_contact_error"] for r in runs]
                 cells.append(f"{statistics.mean(errors):.4f} ({max(errors):.4f})" if errors else "")
-                last = [r["cost"] for r in runs] or last
+            # the cost column is the last budget's alone: blank where that budget was not run
+            last = [r["cost"] for r in runs]
             cost = f"{statistics.mean(last):.1f}" if last else ""
             lines.append(f"| {gait} (paper {PAPER.get(gait, '-')}) | {label} | {' | '.join(cells)} | {cost} |")
     return "\n".join(lines)

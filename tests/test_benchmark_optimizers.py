@@ -41,3 +41,16 @@ def test_a_variant_given_as_an_optimizer_section_is_that_section(comparison):
     assert comparison.sections({"name": "mppi", "temperature": 2.0}) == {"optimizer": {"name": "mppi",
                                                                                      "temperature": 2.0}}
     assert comparison.sections(comparison.VARIANTS["cem-damped"])["model"] == {"contact_dampratio": 3.0}
+
+
+def test_the_table_gives_mean_and_worst_per_budget_and_the_last_budgets_cost_only(comparison):
+    def record(label, budget, error, cost):
+        return {"optimizer": label, "gait": "trot", "rollouts": budget, "mean_contact_error": error, "cost": cost}
+
+    records = [record("cem", 12800, 0.1, 900.0), record("cem", 12800, 0.2, 700.0),
+               record("cem", 51200, 0.01, 300.0), record("cem", 51200, 0.03, 200.0),
+               record("mppi", 12800, 0.3, 1000.0)]
+    lines = comparison.table(records, ["cem", "mppi"], ["trot"], [12800, 51200], "t").splitlines()
+    assert lines[2] == "| gait | optimizer | 12.8k rollouts | 51.2k rollouts | mean cost at 51.2k |"
+    assert lines[4] == "| trot (paper 0.02) | cem | 0.1500 (0.2000) | 0.0200 (0.0300) | 250.0 |"
+    assert lines[5] == "| trot (paper 0.02) | mppi | 0.3000 (0.3000) |  |  |"  # no 51.2k run: no cost either
