@@ -146,6 +146,9 @@ def figure(records: list[dict], labels: list[str], gaits: list[str], path: Path)
         if gait in PAPER:
             ax.axhline(PAPER[gait], color="grey", linestyle=":", label="paper (CEM, 204.8k)")
         ax.set(title=gait, xscale="log", xlabel="rollouts (N x K)")
+        shown = sorted({r["rollouts"] for r in records if r["gait"] == gait})
+        ax.set_xticks(shown, [f"{b / 1000:g}k" for b in shown])  # the budgets, not log-scale decades
+        ax.minorticks_off()
     axes[0][0].set_ylabel("mean contact error")
     axes[0][-1].legend(fontsize=8)
     fig.tight_layout()
