@@ -151,6 +151,19 @@ def test_cmaes_is_reproducible_keeps_frozen_knots_and_converges():
     assert not np.array_equal(run(1)[0], z)
 
 
+@pytest.mark.parametrize("share, parents", [(None, 8), (0.25, 4), (0.05, 1), (1.0, 16)])
+def test_cmaes_elite_fraction_is_the_number_of_parents(share, parents):
+    pytest.importorskip("cma")
+    from zoco.optimizers.cmaes import CMAES, CMAESConfig
+
+    cmaes = CMAES(CMAESConfig(samples=16, elite_fraction=share))
+    state = cmaes.init(np.zeros((3, 2)))
+    cmaes.sample(state, np.random.default_rng(0), out=np.empty((16, 3, 2)))
+    weights = state.strategy.sp.weights
+    assert weights.mu == parents  # cma's default: half the population
+    assert (np.asarray(weights[:parents]) > 0).all() and (np.asarray(weights[parents:]) <= 0).all()
+
+
 def test_cmaes_without_cma_is_a_clear_error(monkeypatch):
     import builtins
 
