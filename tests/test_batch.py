@@ -166,6 +166,16 @@ def test_job_ids_of_a_zoco_0_1_spec_are_the_ids_0_1_gave():
     assert damped.jobs[0].job_id != spec.jobs[0].job_id
 
 
+def test_job_ids_of_a_zoco_0_2_cmaes_spec_are_the_ids_0_2_gave():
+    def ids(optimizer):
+        spec = parse_spec({"task": "trot", "base": {"optimizer": {"name": "cmaes", "samples": 8, "iterations": 2,
+                                                                  **optimizer}}, "grid": {"seed": [0, 1]}})
+        return [j.job_id for j in spec.jobs]
+
+    assert ids({}) == ["6be67f0b291caab2", "786b081f49a4bc40"]  # recorded with 0.2, before cmaes.elite_fraction
+    assert ids({"elite_fraction": 0.05})[0] not in ids({})
+
+
 def test_example_spec_is_a_handful_of_short_jobs():
     spec = load_spec(Path(__file__).parents[1] / "examples" / "batch" / "small.yaml")
     assert 4 <= len(spec.jobs) <= 16

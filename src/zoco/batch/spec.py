@@ -261,6 +261,8 @@ _CEM_SINCE_0_1 = {"keep_elites"}
 """CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
 _MODEL_SINCE_0_2 = {"contact_dampratio"}
 """Model settings zoco 0.2 did not have: hashed likewise, so that 0.2's datasets resume too."""
+_OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction"}}
+"""Other optimizers' settings zoco 0.2 did not have, by optimizer: hashed likewise."""
 
 
 def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[str, Any] | None = None) -> str:
@@ -281,6 +283,9 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[st
     if data["optimizer"]["name"] == "cem":
         cem = {k: v for k, v in data.pop("optimizer").items() if k != "name"}
         data["cem"] = _without_added_defaults(cem, _CEM_SINCE_0_1, CEMConfig())
+    else:
+        added = _OPTIMIZER_SINCE_0_2.get(data["optimizer"]["name"], set())
+        data["optimizer"] = _without_added_defaults(data["optimizer"], added, type(config.optimizer)())
     if robustness is not None:
         data["robustness"] = robustness
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
