@@ -231,7 +231,9 @@ def _gone(pid: int, timeout: float = 10.0) -> bool:
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["kill-9", "ctrl-c"])
 def test_resume_after_interruption_mid_job_equals_uninterrupted_run(tmp_path, reference, sig):
     spec, out, marker = tiny_spec(tmp_path), tmp_path / "ds.h5", tmp_path / "worker.pid"
-    script = (f"import functools, os, sys\nsys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+    # Ctrl-C as in a terminal: a test run started in the background inherits SIGINT ignored
+    script = (f"import functools, os, signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+              f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
               f"from test_batch import interrupting_job\nfrom zoco.batch import run_batch\n"
               f"run_batch({str(spec)!r}, {str(out)!r}, workers=1, threads=1, job_fn=functools.partial("
               f"interrupting_job, {int(sig)}, os.getpid(), {str(marker)!r}))\n")
