@@ -16,8 +16,7 @@ def test_settled_stance_is_at_rest_with_feet_on_the_floor(flat):
     assert stance.residual_speed < 0.02
     assert 0.25 < stance.height < 0.3
     np.testing.assert_allclose(stance.joints, HOME_JOINTS, atol=0.05)
-    data = mujoco.MjData(compiled.model)
-    mujoco.mj_setState(compiled.model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data = stance.data(compiled.model)
     mujoco.mj_forward(compiled.model, data)
     touching = {(data.contact[i].geom1, data.contact[i].geom2) for i in range(data.ncon)}
     floor = compiled.patch_geoms[0]
@@ -53,9 +52,7 @@ def test_rollout_rows_are_the_states_after_each_control(flat):
     with create_backend("cpu", compiled, stance, 5, threads=1) as backend:
         result = backend.rollout(ctrl)
     model = compiled.model
-    data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    data.qacc_warmstart[:] = stance.warmstart
+    data = stance.data(model)
     for t in range(5):
         data.ctrl[:] = ctrl[0, t]
         mujoco.mj_step(model, data)

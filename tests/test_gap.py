@@ -13,6 +13,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from test_gap_scene import WALL_OF
 from zoco import solver
 from zoco.cli import app
 from zoco.config import ConfigError
@@ -32,7 +33,6 @@ runner = CliRunner()
 P = DEFAULTS
 GO2 = get_robot("go2")
 GO2_LAYOUT = build(gap_scene(), GO2).robot
-WALL_OF = {"FL": "wall_left", "RL": "wall_left", "FR": "wall_right", "RR": "wall_right"}
 
 
 def test_shipped_plan_validates_and_crosses_from_start_to_goal_on_the_walls():

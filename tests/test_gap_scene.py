@@ -81,8 +81,7 @@ def test_a_foot_placed_on_each_wall_is_detected_on_that_wall_only(compiled):
 
 def test_robot_starts_on_start_near_its_edge_and_touches_the_floor_when_dropped(compiled):
     st = stance.settle(compiled)
-    data = mujoco.MjData(compiled.model)
-    mujoco.mj_setState(compiled.model, data, st.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data = st.data(compiled.model)
     mujoco.mj_forward(compiled.model, data)
     found = _found(compiled, data)
     assert found[:, 0].all() and not found[:, 1:].any()  # every foot on start and nothing else
