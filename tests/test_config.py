@@ -41,7 +41,7 @@ model: {collision: feet_base, foot_condim: 3, foot_friction: 0.8, timestep: 0.01
 
 
 def test_a_zoco_01_config_is_todays_default_trot():
-    from zoco.batch.spec import job_id
+    from zoco.batch.identity import job_id
 
     old = validate(yaml.safe_load(V01_CONFIG), "config.yaml")
     today = zoco.get_task("trot").default_config()
