@@ -1,10 +1,15 @@
 import math
+import shutil
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+import zoco
+from render_helpers import HORIZON, gl_or_skip
 from zoco import stance
+from zoco.pictures import video
 from zoco.robots import get_robot
 from zoco.robots.go2_constants import FOOT_RADIUS, HOME_JOINTS
 from zoco.scenes import build, flat_scene
@@ -55,3 +60,20 @@ def front_feet_at_start_edge(gap_compiled):
         return forward(model, qpos)
 
     return place
+
+
+@pytest.fixture(scope="session")
+def trot_result(tmp_path_factory) -> Path:
+    """A tiny trot result directory (no pictures rendered yet)."""
+    out = tmp_path_factory.mktemp("result") / "trot"
+    zoco.solve("trot", samples=16, iterations=2, threads=1, horizon=HORIZON, knots=8, out=out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def rendered_trot(trot_result, tmp_path_factory) -> tuple[Path, dict]:
+    """A copy of `trot_result` with everything rendered (video only with the video extra)."""
+    gl_or_skip()
+    out = tmp_path_factory.mktemp("rendered") / "trot"
+    shutil.copytree(trot_result, out)
+    return out, video.render_result(out, video.RenderOptions(width=320, height=240, fps=25, snapshots=4))
