@@ -42,7 +42,7 @@ VARIANTS = {
     "mcem": {"name": "mcem", "momentum": 0.6},
     "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
     "cmaes": {"name": "cmaes"},
-    "cmaes-elite": {"name": "cmaes", "elite_fraction": 0.05},  # parents: Table I's elite share, not tuned
+    "cmaes-elite": {"name": "cmaes", "elite_fraction": 0.2},  # 20 % parents: the best of 0.05-0.5 on seeds 0-2
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
     "cem-damped": yaml.safe_load(DAMPED.read_text()),
 }
