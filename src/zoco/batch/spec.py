@@ -22,8 +22,9 @@ the grid; a ``gait`` preset replaces the whole gait before ``gait.*`` fields cha
 to the spec's folder too) is named by its absolute path. ``task`` may be a grid key too. ``cem.*``
 keys (zoco 0.1) are the cem optimizer's ``optimizer.*``.
 
-A job's identity (`Job.job_id`, `zoco.batch.identity`) is a hash of its resolved config, with a plan file's content in
-place of its path, so rerunning a spec skips the jobs already in the dataset (`zoco.batch.run`).
+A job's identity (`Job.job_id`, `zoco.batch.identity`) is a hash of its resolved config, with a plan
+file's content in place of its path, so rerunning a spec skips the jobs already in the dataset
+(`zoco.batch.run`).
 """
 
 from __future__ import annotations
