@@ -43,6 +43,7 @@ VARIANTS = {
     "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
     "cmaes": {"name": "cmaes"},
     "cmaes-elite": {"name": "cmaes", "elite_fraction": 0.2},  # 20 % parents: the best of 0.05-0.5 on seeds 0-2
+    "cmaes-26": {"name": "cmaes", "parents": 26},  # the same 26 parents at every N (0.2's at N 128)
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
     "cem-damped": yaml.safe_load(DAMPED.read_text()),
 }

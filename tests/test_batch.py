@@ -173,7 +173,7 @@ def test_job_ids_of_a_zoco_0_2_cmaes_spec_are_the_ids_0_2_gave():
         return [j.job_id for j in spec.jobs]
 
     assert ids({}) == ["6be67f0b291caab2", "786b081f49a4bc40"]  # recorded with 0.2, before cmaes.elite_fraction
-    assert ids({"elite_fraction": 0.05})[0] not in ids({})
+    assert ids({"elite_fraction": 0.05})[0] not in ids({}) and ids({"parents": 26})[0] not in ids({})
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

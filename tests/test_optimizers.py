@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+import zoco
 from zoco.cli import app
 from zoco.optimizers.cem import CEM, CEMConfig
 from zoco.optimizers.gaussian import Gaussian
@@ -151,17 +152,27 @@ def test_cmaes_is_reproducible_keeps_frozen_knots_and_converges():
     assert not np.array_equal(run(1)[0], z)
 
 
-@pytest.mark.parametrize("share, parents", [(None, 8), (0.25, 4), (0.05, 1), (1.0, 16)])
-def test_cmaes_elite_fraction_is_the_number_of_parents(share, parents):
+@pytest.mark.parametrize("setting, parents", [({}, 8), ({"elite_fraction": 0.25}, 4), ({"elite_fraction": 0.05}, 1),
+                                              ({"elite_fraction": 1.0}, 16), ({"parents": 5}, 5),
+                                              ({"parents": 40}, 16)])
+def test_cmaes_parents_or_elite_fraction_is_the_number_of_parents(setting, parents):
     pytest.importorskip("cma")
     from zoco.optimizers.cmaes import CMAES, CMAESConfig
 
-    cmaes = CMAES(CMAESConfig(samples=16, elite_fraction=share))
+    cmaes = CMAES(CMAESConfig(samples=16, **setting))
     state = cmaes.init(np.zeros((3, 2)))
     cmaes.sample(state, np.random.default_rng(0), out=np.empty((16, 3, 2)))
     weights = state.strategy.sp.weights
     assert weights.mu == parents  # cma's default: half the population
     assert (np.asarray(weights[:parents]) > 0).all() and (np.asarray(weights[parents:]) <= 0).all()
+
+
+def test_cmaes_parents_and_elite_fraction_together_are_refused():
+    config = zoco.get_task("trot").default_config()
+    with pytest.raises(zoco.ConfigError, match=r"config: optimizer: parents \(26\) and elite_fraction "
+                                               r"\(0.2\) both set: give one, a count or a share of the samples"):
+        config.updated({"optimizer": {"name": "cmaes", "parents": 26, "elite_fraction": 0.2}})
+    assert config.updated({"optimizer": {"name": "cmaes", "parents": 26}}).optimizer.parent_count(1024) == 26
 
 
 def test_cmaes_without_cma_is_a_clear_error(monkeypatch):

@@ -19,7 +19,7 @@ _CEM_SINCE_0_1 = {"keep_elites"}
 """CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
 _MODEL_SINCE_0_2 = {"contact_dampratio"}
 """Model settings zoco 0.2 did not have: hashed likewise, so that 0.2's datasets resume too."""
-_OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction"}}
+_OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction", "parents"}}
 """Other optimizers' settings zoco 0.2 did not have, by optimizer: hashed likewise."""
 
 

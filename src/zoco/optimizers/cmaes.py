@@ -8,8 +8,9 @@ starting mean (``inject``), as the Gaussian optimizers' ``include_mean`` does, s
 never lost. It draws its normal deviates from the solver's generator (`cma`'s ``randn`` option): a
 seed fixes a run as for the other optimizers, and numpy's global random state is left alone. A
 non-finite cost (a diverged rollout) is told as a cost worse than every finite one (CMA-ES only
-ranks the costs). `elite_fraction` sets how many of the best samples recombine into the next mean
-(cma's ``CMA_mu``); cma's default, half the population, is hundreds of parents at zoco's N.
+ranks the costs). `parents` (a count) or `elite_fraction` (a share of N) sets how many of the best
+samples recombine into the next mean (cma's ``CMA_mu``); cma's default, half the population, is
+hundreds of parents at zoco's N.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from zoco.errors import ConfigError
 from zoco.optimizers.base import Optimizer, OptimizerConfig
@@ -26,11 +27,27 @@ from zoco.optimizers.gaussian import elite_count
 
 
 class CMAESConfig(OptimizerConfig):
-    """CMA-ES settings: the shared ones (init_std is sigma_0), the parents' share; the rest is `cma`'s default."""
+    """CMA-ES settings: the shared ones (init_std is sigma_0), how many parents; the rest is `cma`'s default."""
 
     name: Literal["cmaes"] = "cmaes"
     elite_fraction: float | None = Field(None, gt=0, le=1, description="share of the population whose weighted "
                                          "mean is the next mean (cma's CMA_mu = ceil(share N)); null: cma's half")
+    parents: int | None = Field(None, ge=1, description="how many of the best samples recombine into the next mean "
+                                "(cma's CMA_mu; at most the population: a refinement with fewer samples uses them "
+                                "all); null: elite_fraction's")
+
+    @model_validator(mode="after")
+    def _one_parent_setting(self) -> CMAESConfig:
+        if self.parents is not None and self.elite_fraction is not None:
+            raise ValueError(f"parents ({self.parents}) and elite_fraction ({self.elite_fraction}) both set: "
+                             "give one, a count or a share of the samples")
+        return self
+
+    def parent_count(self, population: int) -> int | None:
+        """cma's CMA_mu for `population` samples; None: cma's own (half)."""
+        if self.parents is not None:
+            return min(self.parents, population)
+        return None if self.elite_fraction is None else elite_count(population, self.elite_fraction)
 
 
 @dataclass
@@ -69,8 +86,8 @@ class CMAES(Optimizer):
         if state.strategy is None:
             options = {"popsize": out.shape[0], "seed": float("nan"), "verbose": -9,
                        "randn": lambda *shape: rng.standard_normal(shape)}
-            if self.settings.elite_fraction is not None:
-                options["CMA_mu"] = elite_count(out.shape[0], self.settings.elite_fraction)
+            if (parents := self.settings.parent_count(out.shape[0])) is not None:
+                options["CMA_mu"] = parents
             free = state.mean[frozen:].ravel()
             state.strategy = self._cma.CMAEvolutionStrategy(free, self.settings.init_std, options)
             state.strategy.inject([free], force=True)
