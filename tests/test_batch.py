@@ -166,7 +166,7 @@ def test_job_ids_of_a_zoco_0_1_spec_are_the_ids_0_1_gave():
     assert damped.jobs[0].job_id != spec.jobs[0].job_id
 
 
-def test_job_ids_of_a_zoco_0_2_cmaes_spec_are_the_ids_0_2_gave():
+def test_job_ids_of_zoco_0_2_optimizer_specs_are_the_ids_0_2_gave():
     def ids(optimizer):
         spec = parse_spec({"task": "trot", "base": {"optimizer": {"name": "cmaes", "samples": 8, "iterations": 2,
                                                                   **optimizer}}, "grid": {"seed": [0, 1]}})
@@ -174,6 +174,11 @@ def test_job_ids_of_a_zoco_0_2_cmaes_spec_are_the_ids_0_2_gave():
 
     assert ids({}) == ["6be67f0b291caab2", "786b081f49a4bc40"]  # recorded with 0.2, before cmaes.elite_fraction
     assert ids({"elite_fraction": 0.05})[0] not in ids({}) and ids({"parents": 26})[0] not in ids({})
+    # recorded before noise_exponent: at its default it is not hashed, for cem (above), mcem and mppi
+    assert ids({"name": "mcem"}) == ["2a891c884e71eb66", "5eb96afff8340ed8"]
+    assert ids({"name": "mppi"}) == ["1670f3a80e2d8bf1", "7f1767d5f6c54151"]
+    assert ids({"name": "mcem", "noise_exponent": 2.0})[0] not in ids({"name": "mcem"})
+    assert ids({"name": "cem", "noise_exponent": 2.0})[0] != ids({"name": "cem"})[0]
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

@@ -5,12 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from colorednoise import powerlaw_psd_gaussian
 from typer.testing import CliRunner
 
 import zoco
 from zoco.cli import app
 from zoco.optimizers.cem import CEM, CEMConfig
-from zoco.optimizers.gaussian import Gaussian
+from zoco.optimizers.gaussian import Gaussian, draw
 from zoco.optimizers.mcem import MomentumCEM, MomentumCEMConfig, elite_weights
 from zoco.optimizers.mppi import MPPI, MPPIConfig, adaptive_temperature, effective_share, path_integral_weights
 from zoco.outputs.dataset_reader import Dataset
@@ -186,6 +187,39 @@ def test_cmaes_without_cma_is_a_clear_error(monkeypatch):
                         if name == "cma" else real(name, *a, **k))
     with pytest.raises(ConfigError, match=r"optimizer cmaes needs the cma package: pip install 'zoco\[cma\]'"):
         CMAES(CMAESConfig())
+
+
+# ---- colored noise (iCEM) ----------------------------------------------------------------------
+
+def test_white_noise_is_the_generators_normal_draws_bit_for_bit():
+    state = Gaussian(np.full((5, 3), 0.1), np.full((5, 3), 0.04))
+    z = draw(state, np.random.default_rng(7), np.empty((6, 5, 3)), include_mean=False)
+    eps = np.random.default_rng(7).standard_normal((6, 5, 3))
+    np.testing.assert_array_equal(z, np.clip(eps * np.sqrt(0.04) + 0.1, -1, 1))
+
+
+@pytest.mark.parametrize("optimizer", [CEM(CEMConfig(noise_exponent=2.0, include_mean=False)),
+                                       MomentumCEM(MomentumCEMConfig(noise_exponent=2.0, include_mean=False)),
+                                       MPPI(MPPIConfig(noise_exponent=2.0, include_mean=False))])
+def test_colored_noise_moves_neighbouring_knots_together_and_actuators_independently(optimizer):
+    state = Gaussian(np.zeros((20, 2)), np.full((20, 2), 0.01))  # std 0.1: nothing reaches the box
+    z = optimizer.sample(state, np.random.default_rng(0), np.empty((4000, 20, 2)))
+    # colorednoise's 1/f^2 series along each actuator's 20 knots (its last axis is time, zoco's axis 1)
+    series = powerlaw_psd_gaussian(2.0, (4000, 2, 20), random_state=np.random.default_rng(0))
+    np.testing.assert_array_equal(z, np.moveaxis(series, -1, 1) * 0.1)
+    power = np.mean(z * z)
+    assert np.mean(z[:, 1:] * z[:, :-1]) / power > 0.8  # white: 0.003 on the same draws' count
+    assert abs(np.mean(z[..., 0] * z[..., 1]) / power) < 0.01
+
+
+def test_colored_noise_is_only_for_the_gaussian_optimizers_and_not_negative():
+    with pytest.raises(ValueError, match="noise_exponent\n  Input should be greater than or equal to 0"):
+        CEMConfig(noise_exponent=-1.0)
+    pytest.importorskip("cma")
+    from zoco.optimizers.cmaes import CMAESConfig
+
+    with pytest.raises(ValueError, match="noise_exponent\n  Extra inputs are not permitted"):
+        CMAESConfig(noise_exponent=2.0)
 
 
 # ---- every optimizer through zoco --------------------------------------------------------------

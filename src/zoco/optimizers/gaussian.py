@@ -1,5 +1,6 @@
-"""What the Gaussian sampling optimizers share: the search distribution, its samples, the elite set
-and the memory of last iteration's elites (iCEM's elite reuse, Pinneri et al. 2020)."""
+"""What the Gaussian sampling optimizers share: the search distribution, its samples (white or
+colored noise over the knots), the elite set and the memory of last iteration's elites (iCEM's
+elite reuse and colored noise, Pinneri et al. 2020)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from colorednoise import powerlaw_psd_gaussian
 from pydantic import Field
 
 from zoco.optimizers.base import Optimizer, OptimizerConfig
@@ -30,9 +32,19 @@ def frozen_spread(mean: np.ndarray, std: float, frozen_knots: int) -> np.ndarray
     return var
 
 
-def draw(state: Gaussian, rng: np.random.Generator, out: np.ndarray, include_mean: bool) -> np.ndarray:
-    """`out (N, d...)` filled with clip(mean + std * eps, -1, 1); with `include_mean`, row 0 is the mean."""
-    rng.standard_normal(out=out)
+def draw(state: Gaussian, rng: np.random.Generator, out: np.ndarray, include_mean: bool,
+         noise_exponent: float = 0.0) -> np.ndarray:
+    """`out (N, s, ...)` filled with clip(mean + std * eps, -1, 1); with `include_mean`, row 0 is the mean.
+
+    eps is standard normal, white by default; with `noise_exponent` beta > 0 it is colored along the
+    knots (axis 1): each actuator's deviations over its s knots have a power spectrum 1 / f^beta (unit
+    variance still), so that neighbouring knots move together, more so the larger beta.
+    """
+    if noise_exponent:
+        time_last = (out.shape[0], *out.shape[2:], out.shape[1])
+        out[...] = np.moveaxis(powerlaw_psd_gaussian(noise_exponent, time_last, random_state=rng), -1, 1)
+    else:
+        rng.standard_normal(out=out)  # not the colored path at beta 0: the paper's runs stay bit for bit
     out *= np.sqrt(state.var)
     out += state.mean
     if include_mean:
@@ -66,16 +78,24 @@ def keep(state: Gaussian, samples: np.ndarray, costs: np.ndarray, order: np.ndar
     state.kept, state.kept_costs = samples[best].copy(), costs[best].copy()
 
 
+class GaussianConfig(OptimizerConfig):
+    """The settings of an optimizer that samples a `Gaussian` (`GaussianOptimizer`)."""
+
+    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
+    noise_exponent: float = Field(0.0, ge=0, le=8, description="beta of colored noise: the deviations' power "
+                                  "spectrum along each actuator's knots is 1/f^beta (iCEM; 0: white, the paper)")
+
+
 class GaussianOptimizer(Optimizer):
     """An optimizer whose state is a `Gaussian`: it starts at `init_std` around the mean (no spread on
-    the frozen knots) and draws with `draw`; its settings have ``include_mean``. Subclasses update."""
+    the frozen knots) and draws with `draw`; its settings are a `GaussianConfig`. Subclasses update."""
 
     def init(self, mean: np.ndarray) -> Gaussian:
         """Spread `init_std` around `mean (s, ...)`, the first `frozen_knots` rows with none."""
         return Gaussian(mean, frozen_spread(mean, self.settings.init_std, self.settings.frozen_knots))
 
     def sample(self, state: Gaussian, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        return draw(state, rng, out, self.settings.include_mean)
+        return draw(state, rng, out, self.settings.include_mean, self.settings.noise_exponent)
 
     def record(self, state: Gaussian) -> dict[str, float]:
         return {"mean_std": float(np.sqrt(state.var).mean())}
@@ -96,12 +116,11 @@ class GaussianOptimizer(Optimizer):
         return Gaussian(mean, var)
 
 
-class EliteConfig(OptimizerConfig):
+class EliteConfig(GaussianConfig):
     """The settings of an optimizer that refits a Gaussian to its elite set (`EliteOptimizer`)."""
 
     elite_fraction: float = Field(0.05, gt=0, le=1, description="rho, the share of samples in the elite set")
     min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
-    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
     keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
                                "iteration with its known cost (iCEM's memory; 0: none, the paper)")
 

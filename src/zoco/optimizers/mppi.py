@@ -2,7 +2,8 @@
 
 One iteration, around a mean mu with a spread sigma that MPPI does not learn:
 
-1. draw z_i = clip(mu + sigma * eps_i, -1, 1), i = 1..N (sample 0 the mean with ``include_mean``);
+1. draw z_i = clip(mu + sigma * eps_i, -1, 1), i = 1..N (sample 0 the mean with ``include_mean``;
+   eps white, or colored along the knots with ``noise_exponent``, as in `cem`);
 2. weights w_i = exp(-(c_i - c_min) / lambda) / sum over the samples of finite cost, lambda the
    ``temperature`` in cost units; with ``adaptive_ess``, lambda is chosen every iteration (by
    bisection) so that the weights' effective sample size (sum w)^2 / sum w^2 is that share of the
@@ -22,11 +23,10 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import Field
 
-from zoco.optimizers.base import OptimizerConfig
-from zoco.optimizers.gaussian import Gaussian, GaussianOptimizer
+from zoco.optimizers.gaussian import Gaussian, GaussianConfig, GaussianOptimizer
 
 
-class MPPIConfig(OptimizerConfig):
+class MPPIConfig(GaussianConfig):
     """MPPI settings."""
 
     name: Literal["mppi"] = "mppi"
@@ -36,7 +36,6 @@ class MPPIConfig(OptimizerConfig):
     std_decay: float = Field(1.0, gt=0, le=1, description="the spread is multiplied by this after every update "
                              "(1: fixed noise; less: annealing)")
     min_std: float = Field(0.0, ge=0, description="floor on the annealed std")
-    include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
 
 
 def path_integral_weights(costs: np.ndarray, temperature: float) -> np.ndarray:
