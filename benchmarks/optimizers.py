@@ -34,7 +34,7 @@ from zoco.files import replacing
 from zoco.metrics import summarize
 from zoco.rollout.base import default_threads
 
-DAMPED = Path(__file__).parents[1] / "examples" / "configs" / "damped_contacts.yaml"
+EXAMPLES = Path(__file__).parents[1] / "examples" / "configs"
 BUDGETS = {12800: (128, 100), 25600: (256, 100), 51200: (512, 100), 204800: (1024, 200)}
 """Rollouts -> (N, K)."""
 VARIANTS = {
@@ -44,8 +44,10 @@ VARIANTS = {
     "cmaes": {"name": "cmaes"},
     "cmaes-elite": {"name": "cmaes", "elite_fraction": 0.2},  # 20 % parents: the best of 0.05-0.5 on seeds 0-2
     "cmaes-26": {"name": "cmaes", "parents": 26},  # the same 26 parents at every N (0.2's at N 128)
+    # The paper's CEM with blue noise over the knots (noise_exponent -1, the best of -2..2 on seeds 0-2).
+    "cem-blue": yaml.safe_load((EXAMPLES / "blue_noise.yaml").read_text()),
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
-    "cem-damped": yaml.safe_load(DAMPED.read_text()),
+    "cem-damped": yaml.safe_load((EXAMPLES / "damped_contacts.yaml").read_text()),
 }
 """From the tuning runs on seeds 0-2 at 12.8k (docs/optimizers.md has what was tried); reported on seeds 3-5."""
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}

@@ -2,6 +2,7 @@
 a quadratic, and every optimizer through the solve, its refinement, a warm start and a batch."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -212,14 +213,31 @@ def test_colored_noise_moves_neighbouring_knots_together_and_actuators_independe
     assert abs(np.mean(z[..., 0] * z[..., 1]) / power) < 0.01
 
 
-def test_colored_noise_is_only_for_the_gaussian_optimizers_and_not_negative():
-    with pytest.raises(ValueError, match="noise_exponent\n  Input should be greater than or equal to 0"):
-        CEMConfig(noise_exponent=-1.0)
+def test_blue_noise_moves_neighbouring_knots_apart():
+    state = Gaussian(np.zeros((20, 2)), np.full((20, 2), 0.01))
+    z = CEM(CEMConfig(noise_exponent=-1.0, include_mean=False)).sample(state, np.random.default_rng(0),
+                                                                       np.empty((4000, 20, 2)))
+    assert np.mean(z[:, 1:] * z[:, :-1]) / np.mean(z * z) < -0.35  # 1/f^-1: -0.40 over 20 knots
+
+
+def test_colored_noise_is_only_for_the_gaussian_optimizers_within_its_range():
+    with pytest.raises(ValueError, match="noise_exponent\n  Input should be less than or equal to 8"):
+        CEMConfig(noise_exponent=9.0)
     pytest.importorskip("cma")
     from zoco.optimizers.cmaes import CMAESConfig
 
     with pytest.raises(ValueError, match="noise_exponent\n  Extra inputs are not permitted"):
         CMAESConfig(noise_exponent=2.0)
+
+
+def test_the_blue_noise_example_config_solves_with_blue_noise(tmp_path):
+    """examples/configs/blue_noise.yaml, as docs/optimizers.md runs it, reaches the saved config."""
+    example = Path(__file__).parents[1] / "examples" / "configs" / "blue_noise.yaml"
+    result = runner.invoke(app, ["solve", "trot", "-c", str(example), "-n", "4", "-k", "1", "--threads", "1",
+                                 "-o", str(tmp_path), "-q"])
+    assert result.exit_code == 0, result.output
+    saved = load_result(tmp_path).config.optimizer
+    assert (saved.name, saved.samples, saved.noise_exponent) == ("cem", 4, -1.0)
 
 
 # ---- every optimizer through zoco --------------------------------------------------------------

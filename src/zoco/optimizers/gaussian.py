@@ -36,9 +36,10 @@ def draw(state: Gaussian, rng: np.random.Generator, out: np.ndarray, include_mea
          noise_exponent: float = 0.0) -> np.ndarray:
     """`out (N, s, ...)` filled with clip(mean + std * eps, -1, 1); with `include_mean`, row 0 is the mean.
 
-    eps is standard normal, white by default; with `noise_exponent` beta > 0 it is colored along the
+    eps is standard normal, white by default; with `noise_exponent` beta != 0 it is colored along the
     knots (axis 1): each actuator's deviations over its s knots have a power spectrum 1 / f^beta (unit
-    variance still), so that neighbouring knots move together, more so the larger beta.
+    variance about their own mean), so that neighbouring knots move together for beta > 0 (iCEM's
+    pink and red noise) and apart for beta < 0 (blue noise), more so the larger |beta|.
     """
     if noise_exponent:
         time_last = (out.shape[0], *out.shape[2:], out.shape[1])
@@ -82,8 +83,9 @@ class GaussianConfig(OptimizerConfig):
     """The settings of an optimizer that samples a `Gaussian` (`GaussianOptimizer`)."""
 
     include_mean: bool = Field(True, description="evaluate the current mean as one of the N samples")
-    noise_exponent: float = Field(0.0, ge=0, le=8, description="beta of colored noise: the deviations' power "
-                                  "spectrum along each actuator's knots is 1/f^beta (iCEM; 0: white, the paper)")
+    noise_exponent: float = Field(0.0, ge=-8, le=8, description="beta of colored noise: the deviations' power "
+                                  "spectrum along each actuator's knots is 1/f^beta (iCEM's > 0: neighbouring knots "
+                                  "together; < 0: apart; 0: white, the paper)")
 
 
 class GaussianOptimizer(Optimizer):
