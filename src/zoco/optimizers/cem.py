@@ -4,7 +4,7 @@ One iteration:
 
 1. draw z_i = clip(mu + sigma * eps_i, -1, 1), eps_i ~ N(0, I), i = 1..N (with
    ``include_mean``, sample 0 is clip(mu) itself, so the current mean is always evaluated;
-   with ``noise_exponent`` beta > 0, eps is colored along each actuator's knots, 1/f^beta);
+   with ``noise_exponent`` beta != 0, eps is colored along each actuator's knots, 1/f^beta);
 2. the elite set E is the ceil(rho N) samples of lowest finite cost (infinite costs, e.g.
    diverged rollouts, never enter it);
 3. with m_E and v_E the elite set's per-coordinate mean and (biased) variance, the momentum
