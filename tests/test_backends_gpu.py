@@ -95,16 +95,12 @@ def mjx_result(mjx_backend, ctrl):
     return result
 
 
-
-
 def _contact_scene():
     """The flat scene with whole-robot floor sensors, and a state with the trunk pushed into the floor."""
     compiled = build(dataclasses.replace(flat_scene(), robot_contact_patches=("floor",)), zoco.get_robot("go2"))
-    stance = stances.settle(compiled)
-    model, data = compiled.model, mujoco.MjData(compiled.model)
-    mujoco.mj_setState(model, data, stance.state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data = stances.settle(compiled).data(compiled.model)
     data.qpos[2] -= 0.23
-    mujoco.mj_forward(model, data)
+    mujoco.mj_forward(compiled.model, data)
     adr = np.concatenate([compiled.ee_sensor_adr.ravel(), compiled.robot_sensor_adr.ravel()])
     expected = data.sensordata[adr]
     assert expected[compiled.ee_sensor_adr.size:].sum() == 5  # four calves (their feet) and the trunk
