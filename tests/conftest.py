@@ -62,6 +62,26 @@ def front_feet_at_start_edge(gap_compiled):
     return place
 
 
+EXAMPLE_CONFIGS = Path(__file__).parents[1] / "examples" / "configs"
+
+
+@pytest.fixture
+def solve_example(tmp_path):
+    """`zoco solve TASK -c examples/configs/NAME` at N 4, K 1 on one thread; the config saved beside its result."""
+    from typer.testing import CliRunner
+
+    from zoco.cli import app
+    from zoco.outputs.results import load_result
+
+    def solve(name: str, task: str):
+        result = CliRunner().invoke(app, ["solve", task, "-c", str(EXAMPLE_CONFIGS / name), "-n", "4", "-k", "1",
+                                          "--threads", "1", "-o", str(tmp_path), "-q"])
+        assert result.exit_code == 0, result.output
+        return load_result(tmp_path).config
+
+    return solve
+
+
 @pytest.fixture(scope="session")
 def trot_result(tmp_path_factory) -> Path:
     """A tiny trot result directory (no pictures rendered yet)."""

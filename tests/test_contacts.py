@@ -1,5 +1,3 @@
-from pathlib import Path
-
 import mujoco
 import numpy as np
 
@@ -209,17 +207,8 @@ def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
     assert np.all((depth_mm[5.0] > 14) & (depth_mm[5.0] < 18))
 
 
-def test_the_damped_contacts_example_config_solves_with_damped_contacts(tmp_path):
+def test_the_damped_contacts_example_config_solves_with_damped_contacts(solve_example):
     """examples/configs/damped_contacts.yaml, as docs/optimizers.md runs it, reaches the saved config."""
-    import yaml
-    from typer.testing import CliRunner
-
-    from zoco.cli import app
-
-    example = Path(__file__).parents[1] / "examples" / "configs" / "damped_contacts.yaml"
-    result = CliRunner().invoke(app, ["solve", "pronk", "-c", str(example), "-n", "4", "-k", "1", "--threads", "1",
-                                      "-o", str(tmp_path), "-q"])
-    assert result.exit_code == 0, result.output
-    saved = yaml.safe_load((tmp_path / "config.yaml").read_text())
-    assert saved["model"]["contact_dampratio"] == 3.0 and saved["optimizer"]["init_std"] == 0.3
-    assert (saved["optimizer"]["name"], saved["optimizer"]["samples"]) == ("cem", 4)
+    saved = solve_example("damped_contacts.yaml", "pronk")
+    assert saved.model.contact_dampratio == 3.0 and saved.optimizer.init_std == 0.3
+    assert (saved.optimizer.name, saved.optimizer.samples) == ("cem", 4)

@@ -2,7 +2,6 @@
 a quadratic, and every optimizer through the solve, its refinement, a warm start and a batch."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -230,13 +229,9 @@ def test_colored_noise_is_only_for_the_gaussian_optimizers_within_its_range():
         CMAESConfig(noise_exponent=2.0)
 
 
-def test_the_blue_noise_example_config_solves_with_blue_noise(tmp_path):
+def test_the_blue_noise_example_config_solves_with_blue_noise(solve_example):
     """examples/configs/blue_noise.yaml, as docs/optimizers.md runs it, reaches the saved config."""
-    example = Path(__file__).parents[1] / "examples" / "configs" / "blue_noise.yaml"
-    result = runner.invoke(app, ["solve", "trot", "-c", str(example), "-n", "4", "-k", "1", "--threads", "1",
-                                 "-o", str(tmp_path), "-q"])
-    assert result.exit_code == 0, result.output
-    saved = load_result(tmp_path).config.optimizer
+    saved = solve_example("blue_noise.yaml", "trot").optimizer
     assert (saved.name, saved.samples, saved.noise_exponent) == ("cem", 4, -1.0)
 
 
