@@ -179,6 +179,9 @@ def test_job_ids_of_zoco_0_2_optimizer_specs_are_the_ids_0_2_gave():
     assert ids({"name": "mppi"}) == ["1670f3a80e2d8bf1", "7f1767d5f6c54151"]
     assert ids({"name": "mcem", "noise_exponent": 2.0})[0] not in ids({"name": "mcem"})
     assert ids({"name": "cem", "noise_exponent": 2.0})[0] != ids({"name": "cem"})[0]
+    annealed = {"noise_exponent": 2.0, "anneal_color": True}
+    assert ids({"name": "cem", **annealed})[0] != ids({"name": "cem", "noise_exponent": 2.0})[0]
+    assert ids({"name": "mppi", **annealed})[0] != ids({"name": "mppi", "noise_exponent": 2.0})[0]
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

@@ -219,6 +219,27 @@ def test_blue_noise_moves_neighbouring_knots_apart():
     assert np.mean(z[:, 1:] * z[:, :-1]) / np.mean(z * z) < -0.35  # 1/f^-1: -0.40 over 20 knots
 
 
+@pytest.mark.parametrize("stds, frozen, beta", [([0.15] * 4, 0, -1.0), ([0.075] * 4, 0, -0.5), ([0.3] * 4, 0, -1.0),
+                                                 ([0.0, 0.0, 0.15, 0.075], 2, -0.75)])
+def test_annealed_color_scales_the_exponent_by_the_searched_knots_spread(stds, frozen, beta):
+    """beta -1 times the mean std of the unfrozen knots over init_std 0.15, at most 1 (0.3: capped;
+    frozen knots do not count: with them the last case would be -0.375)."""
+    state = Gaussian(np.zeros((4, 2)), np.repeat(np.square(stds)[:, None], 2, axis=1))
+    optimizer = CEM(CEMConfig(noise_exponent=-1.0, anneal_color=True, frozen_knots=frozen, include_mean=False))
+    assert optimizer.noise_exponent(state) == pytest.approx(beta, abs=1e-15)
+    assert optimizer.record(state)["noise_exponent"] == pytest.approx(beta, abs=1e-15)
+    z = optimizer.sample(state, np.random.default_rng(3), np.empty((5, 4, 2)))
+    expected = draw(state, np.random.default_rng(3), np.empty((5, 4, 2)), False, optimizer.noise_exponent(state))
+    np.testing.assert_array_equal(z, expected)
+
+
+def test_without_annealing_the_exponent_is_the_setting_and_the_history_row_unchanged():
+    state = Gaussian(np.zeros((4, 2)), np.full((4, 2), 0.05**2))
+    optimizer = CEM(CEMConfig(noise_exponent=-1.0))
+    assert optimizer.noise_exponent(state) == -1.0 and list(optimizer.record(state)) == ["mean_std"]
+    assert CEM(CEMConfig(anneal_color=True)).noise_exponent(state) == 0.0  # white stays white
+
+
 def test_colored_noise_is_only_for_the_gaussian_optimizers_within_its_range():
     with pytest.raises(ValueError, match="noise_exponent\n  Input should be less than or equal to 8"):
         CEMConfig(noise_exponent=9.0)
@@ -233,6 +254,19 @@ def test_the_blue_noise_example_config_solves_with_blue_noise(solve_example):
     """examples/configs/blue_noise.yaml, as docs/optimizers.md runs it, reaches the saved config."""
     saved = solve_example("blue_noise.yaml", "trot").optimizer
     assert (saved.name, saved.samples, saved.noise_exponent) == ("cem", 4, -1.0)
+
+
+def test_a_solve_with_annealed_color_records_the_exponent_it_drew_with(tmp_path):
+    """Each history row's exponent is -1 times that row's spread over init_std (no frozen knots here),
+    and it reaches history.csv."""
+    config = zoco.get_task("trot").default_config().updated(
+        {"horizon": 40, "knots": 6, "threads": 1,
+         "optimizer": {"samples": 8, "iterations": 3, "noise_exponent": -1.0, "anneal_color": True}})
+    result = zoco.solve(config=config, progress=False, out=tmp_path / "a")
+    betas = [row["noise_exponent"] for row in result.history]
+    assert betas == pytest.approx([-min(1.0, row["mean_std"] / 0.15) for row in result.history], abs=1e-15)
+    assert -1.0 < betas[0] < 0 and betas[-1] > betas[0]  # toward white as the spread shrinks
+    assert "noise_exponent" in (tmp_path / "a" / "history.csv").read_text().splitlines()[0].split(",")
 
 
 # ---- every optimizer through zoco --------------------------------------------------------------

@@ -86,6 +86,8 @@ class GaussianConfig(OptimizerConfig):
     noise_exponent: float = Field(0.0, ge=-8, le=8, description="beta of colored noise: the deviations' power "
                                   "spectrum along each actuator's knots is 1/f^beta (iCEM's > 0: neighbouring knots "
                                   "together; < 0: apart; 0: white, the paper)")
+    anneal_color: bool = Field(False, description="scale noise_exponent by the searched knots' mean std over init_std "
+                               "(at most 1): colored while the search is wide, toward white as it narrows")
 
 
 class GaussianOptimizer(Optimizer):
@@ -97,10 +99,22 @@ class GaussianOptimizer(Optimizer):
         return Gaussian(mean, frozen_spread(mean, self.settings.init_std, self.settings.frozen_knots))
 
     def sample(self, state: Gaussian, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        return draw(state, rng, out, self.settings.include_mean, self.settings.noise_exponent)
+        return draw(state, rng, out, self.settings.include_mean, self.noise_exponent(state))
+
+    def noise_exponent(self, state: Gaussian) -> float:
+        """The colored noise's beta for `state`: `noise_exponent`, with `anneal_color` times the
+        searched (unfrozen) knots' mean std over `init_std`, at most 1."""
+        c = self.settings
+        searched = state.var[c.frozen_knots:]
+        if not (c.anneal_color and c.noise_exponent and searched.size):
+            return c.noise_exponent
+        return c.noise_exponent * min(1.0, float(np.sqrt(searched).mean()) / c.init_std)
 
     def record(self, state: Gaussian) -> dict[str, float]:
-        return {"mean_std": float(np.sqrt(state.var).mean())}
+        row = {"mean_std": float(np.sqrt(state.var).mean())}
+        if self.settings.anneal_color:
+            row["noise_exponent"] = self.noise_exponent(state)
+        return row
 
     def elites(self, state: Gaussian, samples: np.ndarray,
                costs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
