@@ -54,6 +54,7 @@ and of qpos, contact errors, and each iteration's best cost (search, then the ga
 TASKS = sorted(RECORDED["x86_64 GenuineIntel avx512"])
 
 
+@functools.cache
 def cpu_kind() -> str:
     """The machine, the CPU's vendor and whether it has AVX-512, from Linux's /proc/cpuinfo (the
     machine alone elsewhere)."""
