@@ -161,29 +161,52 @@ def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
         assert not touching.all()  # a foot lifts
 
 
-def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
-    """Dropped 5 cm with its servos holding the stance, the Go2's feet bounce off the floor after
-    they land at MuJoCo's default damping ratio and stay down at `model.contact_dampratio` 3."""
+def _steps_off_after_a_drop(go2, model_config):
+    """Dropped 5 cm from its settled stance with its servos holding it, the (step, foot) pairs the
+    Go2's feet are off the floor after all four first touch it, within 0.6 s."""
     import dataclasses
 
     from zoco import stance as stances
     from zoco.scenes import flat_scene
     from zoco.scenes.compile import build
+
+    compiled = build(flat_scene(), go2, model_config)
+    stance = stances.settle(compiled)
+    state = stance.state.copy()
+    state[1 + 2] += 0.05  # the base's height in the full physics state (time first)
+    steps = round(0.6 / model_config.timestep)
+    with create_backend("cpu", compiled, dataclasses.replace(stance, state=state), steps, threads=1) as backend:
+        touching = backend.rollout(_hold(stance, steps)).touching[0].any(axis=-1)  # (T, feet)
+    landed = touching.all(axis=1).argmax()
+    assert 0 < landed < round(0.2 / model_config.timestep)
+    return int((~touching[landed:]).sum()), compiled
+
+
+def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
+    """Dropped 5 cm with its servos holding the stance, the Go2's feet bounce off the floor after
+    they land at MuJoCo's default damping ratio and stay down at `model.contact_dampratio` 3."""
     from zoco.settings import ModelConfig
 
     off_after_landing = {}
     for dampratio in (None, 3.0):
-        compiled = build(flat_scene(), go2, ModelConfig(contact_dampratio=dampratio))
+        off_after_landing[dampratio], compiled = _steps_off_after_a_drop(go2, ModelConfig(contact_dampratio=dampratio))
         np.testing.assert_array_equal(compiled.model.pair_solref, [[0.02, dampratio or 1.0]] * 5)
-        stance = stances.settle(compiled)
-        state = stance.state.copy()
-        state[1 + 2] += 0.05  # the base's height in the full physics state (time first)
-        with create_backend("cpu", compiled, dataclasses.replace(stance, state=state), 60, threads=1) as backend:
-            touching = backend.rollout(_hold(stance, 60)).touching[0].any(axis=-1)  # (T, feet)
-        landed = touching.all(axis=1).argmax()
-        assert 0 < landed < 20
-        off_after_landing[dampratio] = int((~touching[landed:]).sum())
     assert off_after_landing == {None: 4, 3.0: 0}
+
+
+def test_a_finer_timestep_stops_the_rebound_at_the_floors_own_stiffness(go2):
+    """The same drop at MuJoCo's contact parameters: the feet leave the floor after landing for 4
+    steps of 10 ms, 2 of 5 ms and none of 2.5 ms; standing, they are within their 1 mm margin at each."""
+    from zoco import stance as stances
+    from zoco.settings import ModelConfig
+
+    off_after_landing = {}
+    for timestep in (0.01, 0.005, 0.0025):
+        off_after_landing[timestep], compiled = _steps_off_after_a_drop(go2, ModelConfig(timestep=timestep))
+        data = stances.settle(compiled).data(compiled.model)
+        mujoco.mj_forward(compiled.model, data)
+        assert data.ncon == 4 and np.all(np.abs(data.contact.dist) < 1e-3)
+    assert off_after_landing == {0.01: 4, 0.005: 2, 0.0025: 0}
 
 
 def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):

@@ -37,7 +37,9 @@ class ModelConfig(Strict):
                                                "1. MuJoCo keeps the damping and divides the stiffness by its "
                                                "square: 3 stops the feet's rebound after landings, and the "
                                                "standing Go2 sinks 5 mm (docs/optimizers.md)")
-    timestep: float = Field(0.01, gt=0)
+    timestep: float = Field(0.01, gt=0, description="simulation step (s), also the plan's and the cost's step; "
+                            "`horizon` counts these steps, so a gait keeps its duration only with the horizon "
+                            "scaled to match (0.005 with horizon 400 for the gaits' 2 s)")
     integrator: Literal[tuple(INTEGRATORS)] = "implicitfast"  # type: ignore[valid-type]
     cone: Literal[tuple(CONES)] = "pyramidal"  # type: ignore[valid-type]
     solver_iterations: int = Field(20, ge=1)
