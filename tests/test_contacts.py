@@ -163,7 +163,8 @@ def test_mirrored_controls_give_the_mirrored_motion(flat, gap_compiled):
 
 def _steps_off_after_a_drop(go2, model_config):
     """Dropped 5 cm from its settled stance with its servos holding it, the (step, foot) pairs the
-    Go2's feet are off the floor after all four first touch it, within 0.6 s."""
+    Go2's feet are off the floor after all four first touch it, within 0.6 s; the compiled scene
+    and the settled stance beside it."""
     import dataclasses
 
     from zoco import stance as stances
@@ -179,7 +180,7 @@ def _steps_off_after_a_drop(go2, model_config):
         touching = backend.rollout(_hold(stance, steps)).touching[0].any(axis=-1)  # (T, feet)
     landed = touching.all(axis=1).argmax()
     assert 0 < landed < round(0.2 / model_config.timestep)
-    return int((~touching[landed:]).sum()), compiled
+    return int((~touching[landed:]).sum()), compiled, stance
 
 
 def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
@@ -189,7 +190,8 @@ def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
 
     off_after_landing = {}
     for dampratio in (None, 3.0):
-        off_after_landing[dampratio], compiled = _steps_off_after_a_drop(go2, ModelConfig(contact_dampratio=dampratio))
+        config = ModelConfig(contact_dampratio=dampratio)
+        off_after_landing[dampratio], compiled, _ = _steps_off_after_a_drop(go2, config)
         np.testing.assert_array_equal(compiled.model.pair_solref, [[0.02, dampratio or 1.0]] * 5)
     assert off_after_landing == {None: 4, 3.0: 0}
 
@@ -197,13 +199,12 @@ def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
 def test_a_finer_timestep_stops_the_rebound_at_the_floors_own_stiffness(go2):
     """The same drop at MuJoCo's contact parameters: the feet leave the floor after landing for 4
     steps of 10 ms, 2 of 5 ms and none of 2.5 ms; standing, they are within their 1 mm margin at each."""
-    from zoco import stance as stances
     from zoco.settings import ModelConfig
 
     off_after_landing = {}
     for timestep in (0.01, 0.005, 0.0025):
-        off_after_landing[timestep], compiled = _steps_off_after_a_drop(go2, ModelConfig(timestep=timestep))
-        data = stances.settle(compiled).data(compiled.model)
+        off_after_landing[timestep], compiled, stance = _steps_off_after_a_drop(go2, ModelConfig(timestep=timestep))
+        data = stance.data(compiled.model)
         mujoco.mj_forward(compiled.model, data)
         assert data.ncon == 4 and np.all(np.abs(data.contact.dist) < 1e-3)
     assert off_after_landing == {0.01: 4, 0.005: 2, 0.0025: 0}
