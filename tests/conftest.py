@@ -67,7 +67,7 @@ EXAMPLE_CONFIGS = Path(__file__).parents[1] / "examples" / "configs"
 
 @pytest.fixture
 def solve_example(tmp_path):
-    """`zoco solve TASK -c examples/configs/NAME` at N 4, K 1 on one thread; the config saved beside its result."""
+    """`zoco solve TASK -c examples/configs/NAME` at N 4, K 1 on one thread; the result read back."""
     from typer.testing import CliRunner
 
     from zoco.cli import app
@@ -77,7 +77,7 @@ def solve_example(tmp_path):
         result = CliRunner().invoke(app, ["solve", task, "-c", str(EXAMPLE_CONFIGS / name), "-n", "4", "-k", "1",
                                           "--threads", "1", "-o", str(tmp_path), "-q"])
         assert result.exit_code == 0, result.output
-        return load_result(tmp_path).config
+        return load_result(tmp_path)
 
     return solve
 

@@ -1,5 +1,6 @@
 import mujoco
 import numpy as np
+import pytest
 
 from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
@@ -233,6 +234,15 @@ def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
 
 def test_the_damped_contacts_example_config_solves_with_damped_contacts(solve_example):
     """examples/configs/damped_contacts.yaml, as docs/optimizers.md runs it, reaches the saved config."""
-    saved = solve_example("damped_contacts.yaml", "pronk")
+    saved = solve_example("damped_contacts.yaml", "pronk").config
     assert saved.model.contact_dampratio == 3.0 and saved.optimizer.init_std == 0.3
     assert (saved.optimizer.name, saved.optimizer.samples) == ("cem", 4)
+
+
+def test_the_fine_timestep_example_config_simulates_the_gaits_two_seconds_in_5_ms_steps(solve_example):
+    """examples/configs/fine_timestep.yaml, as docs/optimizers.md runs it: the model steps 5 ms, 400 times."""
+    result = solve_example("fine_timestep.yaml", "bound")
+    assert result.problem.model.opt.timestep == 0.005
+    assert result.traj["qpos"].shape[0] == 401 and result.traj["ctrl"].shape[0] == 400
+    assert result.traj["time"][-1] == pytest.approx(2.0, abs=1e-9)
+    assert (result.config.optimizer.name, result.config.optimizer.samples, result.config.knots) == ("cem", 4, 20)

@@ -252,7 +252,7 @@ def test_colored_noise_is_only_for_the_gaussian_optimizers_within_its_range():
 
 def test_the_blue_noise_example_config_solves_with_blue_noise(solve_example):
     """examples/configs/blue_noise.yaml, as docs/optimizers.md runs it, reaches the saved config."""
-    saved = solve_example("blue_noise.yaml", "trot").optimizer
+    saved = solve_example("blue_noise.yaml", "trot").config.optimizer
     assert (saved.name, saved.samples, saved.noise_exponent) == ("cem", 4, -1.0)
 
 

@@ -1,0 +1,12 @@
+# A 5 ms simulation step (Table I: 10 ms): the paper's physics, optimizer and cost, a finer integration.
+#   zoco solve bound -c examples/configs/fine_timestep.yaml
+# The step is also the plan's and the cost's: the horizon counts steps, so 400 keeps the gaits' 2 s,
+# and each rollout simulates twice the steps (about twice the wall time). At 10 ms MuJoCo's contact
+# time constant sits at its floor of two steps and a landing foot rebounds; at 5 ms it rebounds half
+# as often at the floor's own stiffness (tests/test_contacts.py).
+# Measured (docs/optimizers.md): at 51.2k rollouts lower contact error than the 10 ms default on every
+# gait and seed 3-5 (the trot's 0.01 and the bound's 0.03 met, the pronk's 0.02 not); behind it on the
+# trot at 12.8k and at the paper's budget. So not the default.
+horizon: 400
+model:
+  timestep: 0.005
