@@ -246,3 +246,13 @@ def test_the_fine_timestep_example_config_simulates_the_gaits_two_seconds_in_5_m
     assert result.traj["qpos"].shape[0] == 401 and result.traj["ctrl"].shape[0] == 400
     assert result.traj["time"][-1] == pytest.approx(2.0, abs=1e-9)
     assert (result.config.optimizer.name, result.config.optimizer.samples, result.config.knots) == ("cem", 4, 20)
+
+
+def test_the_pronk_fine_timestep_example_config_runs_momentum_cem_over_30_knots_at_5_ms(solve_example):
+    """examples/configs/pronk_fine_timestep.yaml, as docs/optimizers.md runs it at the paper's budget."""
+    result = solve_example("pronk_fine_timestep.yaml", "pronk")
+    assert result.problem.model.opt.timestep == 0.005
+    assert result.traj["qpos"].shape[0] == 401 and result.traj["ctrl"].shape[0] == 400
+    assert result.traj["knots"].shape == (30, 12)
+    optimizer = result.config.optimizer
+    assert (optimizer.name, optimizer.samples, optimizer.init_std, optimizer.momentum) == ("mcem", 4, 0.3, 0.6)
