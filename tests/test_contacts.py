@@ -211,6 +211,23 @@ def test_a_finer_timestep_stops_the_rebound_at_the_floors_own_stiffness(go2):
     assert off_after_landing == {0.01: 4, 0.005: 2, 0.0025: 0}
 
 
+def test_at_5_ms_eulers_explicit_servo_damping_stops_the_rebound_that_implicitfast_leaves(go2):
+    """The same drop under MuJoCo's Euler integrator (the servos' Kd explicit, implicit under zoco's
+    default implicitfast): the feet leave the floor after landing for 4 steps of 10 ms, as under
+    implicitfast, and for none of 5 ms, where implicitfast leaves 2; standing, they are where they are."""
+    from zoco.settings import ModelConfig
+
+    off_after_landing = {}
+    for timestep in (0.01, 0.005):
+        off_after_landing[timestep], compiled, stance = _steps_off_after_a_drop(
+            go2, ModelConfig(timestep=timestep, integrator="euler"))
+        assert compiled.model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+        data = stance.data(compiled.model)
+        mujoco.mj_forward(compiled.model, data)
+        assert data.ncon == 4 and np.all(np.abs(data.contact.dist) < 1e-3)
+    assert off_after_landing == {0.01: 4, 0.005: 0}
+
+
 def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
     """MuJoCo keeps a contact's damping (2 / (d_width timeconst)) and divides its stiffness by the
     damping ratio squared: at 1 the settled Go2 stands within its feet's margin above the floor,
@@ -256,3 +273,14 @@ def test_the_pronk_fine_timestep_example_config_runs_momentum_cem_over_30_knots_
     assert result.traj["knots"].shape == (30, 12)
     optimizer = result.config.optimizer
     assert (optimizer.name, optimizer.samples, optimizer.init_std, optimizer.momentum) == ("mcem", 4, 0.3, 0.6)
+
+
+def test_the_pronk_euler_example_config_is_the_pronk_setting_with_blue_noise_under_mujocos_euler_integrator(
+        solve_example):
+    """examples/configs/pronk_euler.yaml, as docs/optimizers.md runs it at a quarter of the paper's budget."""
+    result = solve_example("pronk_euler.yaml", "pronk")
+    model = result.problem.model
+    assert (model.opt.timestep, model.opt.integrator) == (0.005, mujoco.mjtIntegrator.mjINT_EULER)
+    assert result.traj["ctrl"].shape[0] == 400 and result.traj["knots"].shape == (30, 12)
+    optimizer = result.config.optimizer
+    assert (optimizer.name, optimizer.init_std, optimizer.momentum, optimizer.noise_exponent) == ("mcem", 0.3, 0.6, -1)
