@@ -27,12 +27,10 @@ def lifted_stance(lift: float) -> LoadedResult:
     state after step 0 raised by `lift` (m) and touching nothing."""
     config = zoco.get_task("pronk").default_config()
     problem = zoco.build_problem(config)
-    model, T = problem.model, config.horizon
-    stance = problem.stance.state
-    qpos = np.tile(stance[1:1 + model.nq], (T + 1, 1))
-    qvel = np.tile(stance[1 + model.nq:1 + model.nq + model.nv], (T + 1, 1))
+    T, standing = config.horizon, problem.stance.data(problem.model)
+    qpos, qvel = np.tile(standing.qpos, (T + 1, 1)), np.tile(standing.qvel, (T + 1, 1))
     qpos[1, 2] += lift
-    planned = np.zeros((T, 4), int)
+    planned = np.zeros((T, len(problem.compiled.robot.end_effectors)), int)
     realized = planned.copy()
     realized[0] = -1
     ctrl = np.tile(problem.stance.ctrl, (T, 1))

@@ -4,6 +4,7 @@ import pytest
 
 from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
+from zoco.settings import ModelConfig
 
 
 def _hold(stance, steps, n=1):
@@ -187,8 +188,6 @@ def _steps_off_after_a_drop(go2, model_config):
 def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
     """Dropped 5 cm with its servos holding the stance, the Go2's feet bounce off the floor after
     they land at MuJoCo's default damping ratio and stay down at `model.contact_dampratio` 3."""
-    from zoco.settings import ModelConfig
-
     off_after_landing = {}
     for dampratio in (None, 3.0):
         config = ModelConfig(contact_dampratio=dampratio)
@@ -200,8 +199,6 @@ def test_contact_dampratio_damps_the_feet_rebound_after_a_drop(go2):
 def test_a_finer_timestep_stops_the_rebound_at_the_floors_own_stiffness(go2):
     """The same drop at MuJoCo's contact parameters: the feet leave the floor after landing for 4
     steps of 10 ms, 2 of 5 ms and none of 2.5 ms; standing, they are within their 1 mm margin at each."""
-    from zoco.settings import ModelConfig
-
     off_after_landing = {}
     for timestep in (0.01, 0.005, 0.0025):
         off_after_landing[timestep], compiled, stance = _steps_off_after_a_drop(go2, ModelConfig(timestep=timestep))
@@ -215,8 +212,6 @@ def test_at_5_ms_eulers_explicit_servo_damping_stops_the_rebound_that_implicitfa
     """The same drop under MuJoCo's Euler integrator (the servos' Kd explicit, implicit under zoco's
     default implicitfast): the feet leave the floor after landing for 4 steps of 10 ms, as under
     implicitfast, and for none of 5 ms, where implicitfast leaves 2; standing, they are where they are."""
-    from zoco.settings import ModelConfig
-
     off_after_landing = {}
     for timestep in (0.01, 0.005):
         off_after_landing[timestep], compiled, stance = _steps_off_after_a_drop(
@@ -235,8 +230,6 @@ def test_contact_dampratio_softens_the_floor_the_stance_sinks_into_it(go2):
     from zoco import stance as stances
     from zoco.scenes import flat_scene
     from zoco.scenes.compile import build
-    from zoco.settings import ModelConfig
-
     depth_mm = {}
     for dampratio in (None, 3.0, 5.0):
         compiled = build(flat_scene(), go2, ModelConfig(contact_dampratio=dampratio))
