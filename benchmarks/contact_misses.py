@@ -94,9 +94,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("results", nargs="+", type=Path, help="result directories of `zoco solve`")
     parser.add_argument("--json", type=Path, help="write one record per missed pair")
     args = parser.parse_args(argv)
+    try:  # a path that is not a readable result fails here, before any line is printed
+        results = [load_result(path) for path in args.results]
+    except ValueError as err:
+        parser.error(str(err))
     every = []
-    for path in args.results:
-        records = misses(load_result(path))
+    for path, result in zip(args.results, results):
+        records = misses(result)
         print(summary(path, records))
         every += records
     if args.json:

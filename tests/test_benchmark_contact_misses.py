@@ -60,3 +60,10 @@ def test_the_summary_counts_only_loaded_single_misses_within_half_a_millimetre_a
     near, far = script.misses(lifted_stance(0.0008)), script.misses(lifted_stance(0.005))
     assert "4 missed, 4 for a single step; 4 single, loaded" in script.summary(Path("a"), near)
     assert "4 missed, 4 for a single step; 0 single, loaded" in script.summary(Path("b"), far)
+
+
+def test_a_path_that_is_not_a_result_is_a_usage_error_not_a_traceback(script, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        script.main([str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert f"error: {tmp_path} is not a result directory" in capsys.readouterr().err
