@@ -56,7 +56,7 @@ SMALL = Sizes(64, 20, 4, (64, 256), 256, 2, 2)
 
 def trot(sizes: Sizes, samples: int, iterations: int):
     update = {"optimizer": {"samples": samples, "iterations": iterations}, "horizon": sizes.horizon,
-              "threads": sizes.threads, "seed": 0}
+              "threads": sizes.threads, "seed": 0, "preset": "paper"}  # Table I, as CPU_TROT ran
     return zoco.build_problem(zoco.get_task("trot").default_config().updated(
         update | ({"knots": sizes.knots} if sizes.knots else {})))
 

@@ -33,7 +33,8 @@ _VARIANTS = {"cpu": ("cpu", {}), "mjx": ("mjx", {}), "mjx-f32": ("mjx", {"x64": 
 def measure(variant: str, n: int, horizon: int, iterations: int, threads: int | None) -> dict:
     name, options = _VARIANTS[variant]
     config = zoco.get_task("trot").default_config().updated(
-        {"optimizer": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads})
+        {"optimizer": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads,
+         "preset": "paper"})  # Table I's implicitfast, as docs/backends.md measured
     problem = zoco.build_problem(config)
     with create_backend(name, problem.compiled, problem.stance, horizon, threads, **options) as backend:
         compile_s = backend.compile(n) if hasattr(backend, "compile") else 0.0

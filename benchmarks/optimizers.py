@@ -13,8 +13,10 @@ variant, one panel per gait) are written beside it.
 
 --variants-file is YAML, a label per variant and its ``optimizer:`` section (without samples and
 iterations), e.g. ``{cem-keep: {name: cem, keep_elites: 0.2}}``, or its config sections by name when
-a variant changes more than the optimizer, e.g. ``{damped: {optimizer: {init_std: 0.3}, model:
-{contact_dampratio: 3.0}}}``; the built-in labels are VARIANTS.
+a variant changes more than the optimizer, e.g. ``{damped: {preset: paper, optimizer: {init_std: 0.3},
+model: {contact_dampratio: 3.0}}}``; the built-in labels are VARIANTS. Each applies to the task's
+defaults, the gait tasks' blue noise under Euler, unless it has ``preset: paper`` (Table I's white
+noise under implicitfast), as every built-in variant but ``default`` has.
 """
 
 from __future__ import annotations
@@ -37,19 +39,25 @@ from zoco.rollout.base import default_threads
 EXAMPLES = Path(__file__).parents[1] / "examples" / "configs"
 BUDGETS = {12800: (128, 100), 25600: (256, 100), 51200: (512, 100), 204800: (1024, 200)}
 """Rollouts -> (N, K)."""
+PAPER_PHYSICS = {"preset": "paper"}
+"""Table I's white noise under implicitfast, where the gait tasks' defaults have blue noise under Euler."""
 VARIANTS = {
-    "cem": {"name": "cem"},  # the paper's Table I
-    "mcem": {"name": "mcem", "momentum": 0.6},
-    "mppi": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02},
-    "cmaes": {"name": "cmaes"},
-    "cmaes-elite": {"name": "cmaes", "elite_fraction": 0.2},  # 20 % parents: the best of 0.05-0.5 on seeds 0-2
-    "cmaes-26": {"name": "cmaes", "parents": 26},  # the same 26 parents at every N (0.2's at N 128)
+    "default": {"optimizer": {"name": "cem"}},  # the gait tasks' defaults: the paper's CEM, blue noise, Euler
+    "cem": {**PAPER_PHYSICS, "optimizer": {"name": "cem"}},  # the paper's Table I
+    "mcem": {**PAPER_PHYSICS, "optimizer": {"name": "mcem", "momentum": 0.6}},
+    "mppi": {**PAPER_PHYSICS, "optimizer": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02}},
+    "cmaes": {**PAPER_PHYSICS, "optimizer": {"name": "cmaes"}},
+    # 20 % parents: the best of 0.05-0.5 on seeds 0-2
+    "cmaes-elite": {**PAPER_PHYSICS, "optimizer": {"name": "cmaes", "elite_fraction": 0.2}},
+    # the same 26 parents at every N (0.2's at N 128)
+    "cmaes-26": {**PAPER_PHYSICS, "optimizer": {"name": "cmaes", "parents": 26}},
     # The paper's CEM with blue noise over the knots (noise_exponent -1, the best of -2..2 on seeds 0-2).
     "cem-blue": yaml.safe_load((EXAMPLES / "blue_noise.yaml").read_text()),
     # Not an optimizer: the paper's CEM on damped contacts (off the paper's physics; docs/optimizers.md).
     "cem-damped": yaml.safe_load((EXAMPLES / "damped_contacts.yaml").read_text()),
 }
-"""From the tuning runs on seeds 0-2 at 12.8k (docs/optimizers.md has what was tried); reported on seeds 3-5."""
+"""From the tuning runs on seeds 0-2 at 12.8k (docs/optimizers.md has what was tried); reported on seeds
+3-5. All but `default` on the paper's physics, as they were measured."""
 PAPER = {"trot": 0.02, "pronk": 0.02, "bound": 0.06}
 
 

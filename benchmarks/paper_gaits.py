@@ -5,7 +5,7 @@ distance travelled, whether the base fell (below 70 % of its standing height), f
 time and rollouts/s, then how the contact error falls with the iterations. Every run is saved as a
 normal result directory under --out, with a summary.md / summary.json beside them.
 
-    python benchmarks/paper_gaits.py [--gaits trot pronk bound] [--robot NAME|FILE] [--seeds 0 1 2]
+    python benchmarks/paper_gaits.py [--gaits trot pronk bound] [--robot NAME|FILE] [--seeds 0 1 2] [--preset paper]
         [-n 1024] [-k 200]
     python benchmarks/paper_gaits.py --robot examples/robots/humanoid.yaml --gaits walk hop --seeds 0 1 2
 """
@@ -22,7 +22,7 @@ import mujoco
 import zoco
 from zoco import solver
 from zoco.api import apply_overrides
-from zoco.config import read_config_file
+from zoco.config import PRESETS, read_config_file
 from zoco.outputs.results import write_result
 from zoco.rollout.base import default_threads
 
@@ -39,10 +39,12 @@ def main() -> None:
     parser.add_argument("-k", "--iterations", type=int, default=200)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--threads", type=int, default=default_threads())
+    parser.add_argument("--preset", choices=sorted(PRESETS), help="paper: Table I exactly [default: the gait "
+                        "tasks' defaults, blue noise under Euler]")
     parser.add_argument("--config", type=Path, help="YAML config changes applied to every gait")
     parser.add_argument("--out", type=Path, default=Path("runs/paper_gaits"))
     args = parser.parse_args()
-    changes = read_config_file(args.config) if args.config else {}
+    changes = {"preset": args.preset, **(read_config_file(args.config) if args.config else {})}
     robot = str(Path(args.robot).resolve()) if args.robot and args.robot.endswith((".yaml", ".yml")) else args.robot
 
     rows, curves = [], {}

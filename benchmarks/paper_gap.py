@@ -80,7 +80,7 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
 def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
                      out: Path) -> tuple[Path, dict]:
     """The warm start of `--warm-bound`: the flat bound at `v_des`; its result directory and metrics."""
-    config = apply_overrides(get_task("bound").default_config(), {
+    config = apply_overrides(get_task("bound").default_config().updated({"preset": "paper"}), {  # the gap's physics
         "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "v_des": (v_des, 0.0, 0.0)})
     directory = out / f"bound-v{v_des:g}-seed{seed}"
     metrics = write_result(solver.run(build_problem(config)), directory)

@@ -31,7 +31,8 @@ EXAMPLES = Path(__file__).parents[1] / "examples" / "robots"
 
 
 def problem(robot: str, task: str) -> zoco.Problem:
-    return zoco.build_problem(zoco.get_task(task).default_config().updated({"robot": robot}))
+    # Table I's implicitfast for every robot, as docs/robots.md measured
+    return zoco.build_problem(zoco.get_task(task).default_config().updated({"robot": robot, "preset": "paper"}))
 
 
 def go2_robot_file(folder: Path) -> str:

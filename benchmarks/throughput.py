@@ -39,7 +39,7 @@ from zoco.stance import STATE_SPEC
 
 def _config(task: str, n: int, horizon: int, iterations: int, threads: int, model: dict | None = None):
     changes = {"optimizer": {"samples": n, "iterations": iterations}, "horizon": horizon, "threads": threads,
-               "knots": min(20, horizon)}
+               "knots": min(20, horizon), "preset": "paper"}  # Table I's implicitfast, as docs/backends.md measured
     if model:
         changes["model"] = model
     return zoco.get_task(task).default_config().updated(changes)

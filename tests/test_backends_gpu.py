@@ -38,9 +38,10 @@ N, T = 8, 20
 SMALL = {"horizon": T, "knots": 4, "optimizer": {"samples": N, "iterations": 2}}
 
 
-@pytest.fixture(scope="module")
-def problem():
-    return zoco.build_problem(zoco.get_task("trot").default_config().updated(SMALL))
+@pytest.fixture(scope="module", params=["paper", None], ids=["implicitfast", "euler"])
+def problem(request):
+    """The trot under the paper preset (implicitfast: zoco's own MJX step) and its defaults (Euler: MJX's)."""
+    return zoco.build_problem(zoco.get_task("trot").default_config().updated({**SMALL, "preset": request.param}))
 
 
 @pytest.fixture(scope="module")

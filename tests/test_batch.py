@@ -168,8 +168,8 @@ def test_job_ids_of_a_zoco_0_1_spec_are_the_ids_0_1_gave():
 
 def test_job_ids_of_zoco_0_2_optimizer_specs_are_the_ids_0_2_gave():
     def ids(optimizer):
-        spec = parse_spec({"task": "trot", "base": {"optimizer": {"name": "cmaes", "samples": 8, "iterations": 2,
-                                                                  **optimizer}}, "grid": {"seed": [0, 1]}})
+        spec = parse_spec({"task": "trot", "base": {"preset": "paper", "optimizer": {
+            "name": "cmaes", "samples": 8, "iterations": 2, **optimizer}}, "grid": {"seed": [0, 1]}})
         return [j.job_id for j in spec.jobs]
 
     assert ids({}) == ["6be67f0b291caab2", "786b081f49a4bc40"]  # recorded with 0.2, before cmaes.elite_fraction
@@ -182,6 +182,19 @@ def test_job_ids_of_zoco_0_2_optimizer_specs_are_the_ids_0_2_gave():
     annealed = {"noise_exponent": 2.0, "anneal_color": True}
     assert ids({"name": "cem", **annealed})[0] != ids({"name": "cem", "noise_exponent": 2.0})[0]
     assert ids({"name": "mppi", **annealed})[0] != ids({"name": "mppi", "noise_exponent": 2.0})[0]
+
+
+def test_a_preset_in_a_spec_sets_the_paper_settings_and_not_the_job_id():
+    spec = parse_spec({"task": "trot", "base": {"optimizer": {"samples": 8, "iterations": 2}},
+                       "grid": {"preset": [None, "paper"]}})
+    tuned, paper = (j.config for j in spec.jobs)
+    assert (tuned.model.integrator, tuned.optimizer.noise_exponent) == ("euler", -1.0)
+    assert (paper.preset, paper.model.integrator, paper.optimizer.noise_exponent) == ("paper", "implicitfast", 0.0)
+    explicit = parse_spec({"task": "trot", "base": {"optimizer": {"samples": 8, "iterations": 2, "noise_exponent": 0.0},
+                                                    "model": {"integrator": "implicitfast"}}})
+    assert explicit.jobs[0].job_id == spec.jobs[1].job_id != spec.jobs[0].job_id
+    with pytest.raises(ConfigError, match=r"^spec job 0 \(preset=papr\): preset: unknown preset 'papr'; choose paper$"):
+        parse_spec({"task": "trot", "grid": {"preset": ["papr"]}})
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

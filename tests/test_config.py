@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 import zoco
 from zoco.cli import app
-from zoco.config import validate
+from zoco.config import GaitConfig, validate
 from zoco.outputs.progress import SolveProgress
 
 runner = CliRunner()
@@ -40,15 +40,16 @@ model: {collision: feet_base, foot_condim: 3, foot_friction: 0.8, timestep: 0.01
 """The config.yaml that zoco 0.1 saved with the paper trot (N 1024, K 200, seed 0)."""
 
 
-def test_a_zoco_01_config_is_todays_default_trot():
+def test_a_zoco_01_config_is_todays_trot_under_the_paper_preset():
     from zoco.batch.identity import job_id
 
     old = validate(yaml.safe_load(V01_CONFIG), "config.yaml")
-    today = zoco.get_task("trot").default_config()
+    paper = zoco.get_task("trot").default_config().updated({"preset": "paper"})
     assert old.optimizer == zoco.CEMConfig() and old.robot == "go2"
-    assert old.model.collision == "feet_base" and today.model.collision is None  # the Go2's default set, named
-    assert old.updated({"model": {"collision": None}}) == today
-    assert job_id(old, None) == job_id(today, None)
+    assert old.model.collision == "feet_base" and paper.model.collision is None  # the Go2's default set, named
+    assert old.updated({"model": {"collision": None}, "preset": "paper"}) == paper
+    assert job_id(old, None) == job_id(paper, None)
+    assert job_id(old, None) != job_id(zoco.get_task("trot").default_config(), None)
 
 
 def test_a_zoco_01_result_config_reruns(tmp_path):
@@ -58,6 +59,59 @@ def test_a_zoco_01_result_config_reruns(tmp_path):
     assert result.exit_code == 0, result.output
     saved = yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())
     assert "cem" not in saved and saved["optimizer"]["name"] == "cem" and saved["optimizer"]["samples"] == 8
+    # zoco 0.1 had the paper's settings only: its cem: section reads with the paper preset
+    assert (saved["preset"], saved["optimizer"]["noise_exponent"], saved["model"]["integrator"]) == (
+        "paper", 0.0, "implicitfast")
+
+
+def test_the_quadruped_gaits_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
+    from zoco.config import PRESETS, SolveConfig
+    from zoco.gaits import GAITS
+    from zoco.settings import ModelConfig
+    from zoco.tasks.gaits import TUNED
+
+    for gait in ("trot", "pronk", "bound"):
+        tuned = zoco.get_task(gait).default_config()
+        assert (tuned.preset, tuned.model.integrator, tuned.optimizer.noise_exponent) == (None, "euler", -1.0)
+        paper = tuned.updated({"preset": "paper"})
+        table_i = SolveConfig(task=gait, gait=GaitConfig.of(GAITS[gait]), v_des=(0.5, 0.0, 0.0))
+        assert paper.preset == "paper" and paper.model_copy(update={"preset": None}) == table_i
+    # the preset undoes exactly what the gaits' defaults change, to the settings classes' defaults
+    assert {k: set(v) for k, v in PRESETS["paper"].items()} == {k: set(v) for k, v in TUNED.items()}
+    assert PRESETS["paper"]["model"] == {"integrator": ModelConfig().integrator}
+    assert PRESETS["paper"]["optimizer"] == {"noise_exponent": zoco.CEMConfig().noise_exponent}
+    for task in ("gap", "walk", "hop"):  # their defaults are the paper's already
+        default = zoco.get_task(task).default_config()
+        assert default.updated({"preset": "paper"}).model_copy(update={"preset": None}) == default
+
+
+def test_a_preset_goes_before_the_other_changes_and_an_unknown_one_is_refused():
+    trot = zoco.get_task("trot").default_config()
+    assert trot.updated({"preset": "paper", "model": {"integrator": "rk4"}}).model.integrator == "rk4"
+    cmaes = trot.updated({"preset": "paper", "optimizer": {"name": "cmaes"}})  # CMA-ES has no colored noise
+    assert cmaes.model.integrator == "implicitfast" and "noise_exponent" not in type(cmaes.optimizer).model_fields
+    with pytest.raises(zoco.ConfigError, match=r"^config: preset: unknown preset 'papr'; choose paper$"):
+        trot.updated({"preset": "papr"})
+    result = runner.invoke(app, ["solve", "trot", "--preset", "table1", "-n", "8", "-k", "1", "--quiet"])
+    assert result.exit_code == 2 and "config: preset: unknown preset 'table1'; choose paper" in result.output
+
+
+def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_path):
+    first = runner.invoke(app, ["solve", "pronk", "--preset", "paper", "-n", "8", "-k", "2", "--seed", "3",
+                                "--threads", "1", "--quiet", "-o", str(tmp_path / "a")])
+    assert first.exit_code == 0, first.output
+    saved = yaml.safe_load((tmp_path / "a" / "config.yaml").read_text())
+    assert (saved["preset"], saved["model"]["integrator"], saved["optimizer"]["noise_exponent"]) == (
+        "paper", "implicitfast", 0.0)
+    again = runner.invoke(app, ["solve", "pronk", "-c", str(tmp_path / "a" / "config.yaml"), "--quiet",
+                                "-o", str(tmp_path / "b")])
+    assert again.exit_code == 0, again.output
+    a, b = (np.load(tmp_path / d / "trajectory.npz") for d in ("a", "b"))
+    np.testing.assert_array_equal(a["qpos"], b["qpos"])
+    tuned = runner.invoke(app, ["solve", "pronk", "-n", "8", "-k", "2", "--seed", "3", "--threads", "1", "--quiet",
+                                "-o", str(tmp_path / "c")])
+    assert tuned.exit_code == 0, tuned.output
+    assert not np.array_equal(a["qpos"], np.load(tmp_path / "c" / "trajectory.npz")["qpos"])
 
 
 def test_cem_changes_apply_to_the_cem_optimizer_and_conflicts_are_refused():

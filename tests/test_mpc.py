@@ -54,8 +54,8 @@ def test_without_perturbation_each_plan_predicts_the_plants_motion_bit_for_bit(m
 def test_one_plan_over_the_whole_run_is_the_solves_trajectory():
     s = settings(horizon=40, knots=5, replan=40, duration=0.4)
     _, result = run(s)
-    config = zoco.get_task("trot").default_config().updated(
-        {**SMALL, "horizon": 40, "knots": 5, "refine": {"free_knots": 0}})
+    config = zoco.get_task("trot").default_config().updated(  # the planner's preset
+        {**SMALL, "preset": "paper", "horizon": 40, "knots": 5, "refine": {"free_knots": 0}})
     solved = solver.run(zoco.build_problem(config))
     np.testing.assert_allclose(result.best.qpos, solved.best.qpos, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(result.best.ctrl, solved.best.ctrl)
@@ -156,3 +156,13 @@ def test_every_optimizer_plans_closed_loop(optimizer):
     _, result = run(s)
     assert result.extra["mpc"]["plans"] == 2 and result.best.qpos.shape[0] == 20
     assert result.phases[0]["iterations"] == 2
+
+
+def test_a_tasks_planner_runs_the_paper_preset_and_a_tracked_results_its_own_physics():
+    planner = mpc_settings("trot", {}, {}).solve
+    assert (planner.preset, planner.model.integrator, planner.optimizer.noise_exponent) == (
+        "paper", "implicitfast", 0.0)
+    tuned = zoco.get_task("trot").default_config()
+    tracked = mpc_settings(None, {}, {}, base=tuned).solve
+    assert (tracked.model.integrator, tracked.optimizer.noise_exponent, tracked.optimizer.samples) == (
+        "euler", -1.0, 256)

@@ -23,9 +23,11 @@ import pytest
 
 import zoco
 
-# N 32, K 4, seed 5, the current mean not among the samples (so that each iteration's best is a
-# drawn sample and depends on the previous update); the gap's refinement at N 8, K 2.
-SETTINGS = {"cem": {"samples": 32, "iterations": 4, "include_mean": False}, "seed": 5, "threads": 1}
+# The paper's Table I (zoco 0.1's only settings) at N 32, K 4, seed 5, the current mean not among the
+# samples (so that each iteration's best is a drawn sample and depends on the previous update); the
+# gap's refinement at N 8, K 2.
+SETTINGS = {"preset": "paper", "cem": {"samples": 32, "iterations": 4, "include_mean": False}, "seed": 5,
+            "threads": 1}
 TASK_SETTINGS = {"gap": {"refine": {"samples": 8, "iterations": 2}}}
 
 RECORDED = {"x86_64 GenuineIntel avx512": {

@@ -8,5 +8,6 @@
 # against 0.0004); over seeds 0-5 behind on the trot at both (52 mismatched pairs against 38, 5
 # against 2); on the gap at half its budget 1 of 3 seeds within its target (white: 3 of 3). So
 # not the default.
+preset: paper  # on the paper's Table I (white noise, implicitfast), as measured
 optimizer:
   noise_exponent: -1.0

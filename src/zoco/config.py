@@ -35,6 +35,13 @@ Vec3 = tuple[float, float, float]
 DEFAULT_ROBOT = "go2"
 """The robot of a config that names none: the Go2, zoco 0.1's only robot."""
 
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {
+    "paper": {"optimizer": {"noise_exponent": 0.0}, "model": {"integrator": "implicitfast"}},
+}
+"""Named config changes (``preset:``, ``--preset``), applied before a config's other fields. ``paper``:
+the paper's Table I, white noise and MuJoCo's implicitfast integrator, where the quadruped gait tasks'
+defaults leave it (`zoco.tasks.gaits.TUNED`); the other tasks' defaults are already the paper's."""
+
 
 class CostConfig(Strict):
     """Weights of the paper's Table II (see `zoco.cost` for the exact terms)."""
@@ -108,6 +115,9 @@ class SolveConfig(Strict):
     """Everything one solve needs."""
 
     task: str
+    preset: Optional[Literal[tuple(PRESETS)]] = Field(  # type: ignore[valid-type]
+        None, description="named changes applied before the config's other fields (zoco.config.PRESETS); "
+        "paper: the paper's Table I")
     robot: str = Field(DEFAULT_ROBOT, description="a robot's name (see `zoco robots`) or a robot file (.yaml; "
                        "relative: to the config file's folder)")
     horizon: int = Field(200, ge=2, le=MAX_HORIZON, description="T, number of control steps")
@@ -190,12 +200,30 @@ class SolveConfig(Strict):
     def updated(self, changes: dict[str, Any]) -> SolveConfig:
         """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
         change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
-        drops the previous optimizer's own."""
+        drops the previous optimizer's own; a preset's changes come before the others. A zoco 0.1
+        ``cem:`` section comes with ``preset: paper``: 0.1 had the paper's settings only."""
         data = self.model_dump(mode="json")
         new = changes.get("optimizer")
         if isinstance(new, dict) and "name" in new:
             data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
+        if "cem" in changes and changes.get("preset") is None:
+            changes = {**changes, "preset": "paper"}
+        if changes.get("preset") is not None:
+            try:
+                data = with_preset(data, changes["preset"])
+            except ConfigError as err:
+                raise ConfigError(f"config: {err}") from None
         return validate(_deep_merge(data, changes), "config")
+
+
+def with_preset(data: dict[str, Any], preset: Any) -> dict[str, Any]:
+    """Config mapping `data` with the changes of `PRESETS[preset]`, less the optimizer settings that
+    its optimizer does not have (CMA-ES draws no colored noise)."""
+    if preset not in PRESETS:
+        raise ConfigError(f"preset: unknown preset {preset!r}; choose {', '.join(PRESETS)}")
+    own = get_optimizer(data["optimizer"]["name"]).config_class.model_fields
+    changes = {**PRESETS[preset], "optimizer": {k: v for k, v in PRESETS[preset]["optimizer"].items() if k in own}}
+    return _deep_merge(data, changes)
 
 
 def switched_optimizer(section: dict[str, Any], name: Any) -> dict[str, Any]:

@@ -20,6 +20,9 @@ GAIT_DURATION = 6.0
 """Seconds a gait task runs when the config names no duration."""
 PLANNER = {"optimizer": {"samples": 256, "iterations": 4}, "refine": {"free_knots": 0}}
 """What a planner changes in a task's default config before the user's changes: a small budget per plan."""
+PLANNER_PRESET = {"preset": "paper"}
+"""A task's planner (not a tracked result's) on Table I: the loop was measured so (docs/mpc.md); the gait
+tasks' blue noise under Euler was measured open loop only."""
 
 
 class MpcConfig(Strict):
@@ -56,7 +59,8 @@ def mpc_settings(task: str | None, changes: dict[str, Any], solve: dict[str, Any
                  base: SolveConfig | None = None) -> MpcConfig:
     """The settings of a run: `changes` (an mpc file's mapping, then the options) on the loop's
     defaults; its ``solve:`` section, then `solve` (config changes from the options), on the
-    planner's config: `base` (a tracked result's) or `task`'s default, both with `PLANNER`'s budget."""
+    planner's config: `base` (a tracked result's) or `task`'s default under `PLANNER_PRESET`, both with
+    `PLANNER`'s budget."""
     changes = dict(changes)
     section = changes.pop("solve", None) or {}
     if not isinstance(section, dict):
@@ -67,7 +71,7 @@ def mpc_settings(task: str | None, changes: dict[str, Any], solve: dict[str, Any
     if base is None and task is None and named is None:
         raise ConfigError("name a task (zoco mpc TASK), or --track a result")
     try:
-        config = (base or get_task(task or named).default_config()).updated(PLANNER)
+        config = (base or get_task(task or named).default_config().updated(PLANNER_PRESET)).updated(PLANNER)
         config = config.updated(section).updated(solve)
         return MpcConfig.model_validate({**changes, "solve": config})
     except ValidationError as err:

@@ -25,13 +25,13 @@ _OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction", "parents"}, "mcem": {"anneal
 
 
 def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[str, Any] | None = None) -> str:
-    """16 hex digits of SHA-256 over the config (threads aside: they do not change the result), with
+    """16 hex digits of SHA-256 over the config (threads and the preset's name aside), with
     the plan file's content `plan` in place of its path, and the spec's `robustness` section if any
     (it changes what the entry holds). A config that zoco 0.1 could express is
     hashed in 0.1's layout (CEM's settings under ``cem``, the default robot unnamed and its collision
     set named), so that datasets written by 0.1 resume without rerunning their jobs."""
     data = config.model_dump(mode="json")
-    del data["threads"]
+    del data["threads"], data["preset"]  # its values are hashed, not the name that set them
     if plan is not None:
         data["plan_file"] = plan
     data["model"] = _without_added_defaults(data["model"], _MODEL_SINCE_0_2, ModelConfig())

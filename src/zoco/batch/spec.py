@@ -44,7 +44,7 @@ import yaml
 from zoco.batch.grid import MAX_JOBS, choices
 from zoco.batch.identity import job_id
 from zoco.batch.robustness import parse_robustness
-from zoco.config import GaitConfig, SolveConfig, switched_optimizer, validate
+from zoco.config import GaitConfig, SolveConfig, switched_optimizer, validate, with_preset
 from zoco.errors import ConfigError, PlanError
 from zoco.files import read_data_file, short
 from zoco.gaits import GAITS
@@ -166,16 +166,20 @@ def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: 
     if not isinstance(task, str):
         raise ConfigError(f"{where}: no task; set `task:` at the top level of the spec or as a grid key")
     data = get_task(task).default_config().model_dump(mode="json")
-    pairs = [(_current_key(k), v) for k, v in base_pairs + [(k, v) for k, v in params.items() if k != "task"]]
-    # A gait preset replaces the whole gait and a new optimizer its settings: they go before fields that change them.
-    for key, value in sorted(pairs, key=lambda kv: (kv[0] != "gait", kv[0] != "optimizer.name")):
+    given = base_pairs + [(k, v) for k, v in params.items() if k != "task"]
+    legacy = any(k == "cem" or k.startswith("cem.") for k, _ in given)
+    # zoco 0.1 had the paper's settings only: its cem.* keys come with the paper preset
+    pairs = [(_current_key(k), v) for k, v in given] + ([("preset", "paper")] if legacy and all(
+        k != "preset" for k, _ in given) else [])
+    # A gait preset replaces the whole gait, a new optimizer its settings and a config preset some of
+    # them: they go before fields that change them.
+    for key, value in sorted(pairs, key=lambda kv: (kv[0] != "gait", kv[0] != "optimizer.name", kv[0] != "preset")):
         _assign(data, key, value, where)
     if isinstance(data["robot"], str) and is_robot_file(data["robot"]):  # relative to the spec, as plan files
         data["robot"] = str((base_dir / data["robot"]).resolve())
     try:
         config = validate(data, where)
     except ConfigError as err:  # name the fields as the spec does
-        legacy = any(k == "cem" or k.startswith("cem.") for k, _ in base_pairs + list(params.items()))
         raise ConfigError(str(err).replace("optimizer.", "cem.") if legacy else str(err)) from None
     plan, checked = None, config
     if config.plan_file is not None:
@@ -220,6 +224,11 @@ def _assign(data: dict[str, Any], key: str, value: Any, where: str) -> None:
     if key == "optimizer.name":
         data["optimizer"] = switched_optimizer(data["optimizer"], value)
         return
+    if key == "preset" and value is not None:
+        try:
+            data.update(with_preset(data, value))
+        except ConfigError as err:
+            raise ConfigError(f"{where}: {err}") from None
     if key == "v_des" and isinstance(value, (int, float)) and not isinstance(value, bool):
         value = [float(value), 0.0, 0.0]
     *parents, leaf = key.split(".")

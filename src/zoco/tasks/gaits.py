@@ -4,6 +4,7 @@ walk and hop for robots with two feet)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from zoco.config import GaitConfig, SolveConfig
 from zoco.errors import ConfigError, PlanError
@@ -13,15 +14,21 @@ from zoco.scenes.base import Scene, flat_scene
 from zoco.scenes.compile import CompiledScene
 from zoco.tasks.base import Task
 
+TUNED: dict[str, dict[str, Any]] = {"optimizer": {"noise_exponent": -1.0}, "model": {"integrator": "euler"}}
+"""Where the quadruped gaits' defaults leave the paper's Table I: blue noise over the knots and MuJoCo's
+Euler integrator. On the Go2, seeds 3-5, ahead of Table I at 12.8k-204.8k rollouts on every gait but
+the trot at 51.2k, a tie (docs/optimizers.md). ``preset: paper`` (`zoco.config.PRESETS`) undoes them."""
+
 
 @dataclass(frozen=True)
 class GaitTask(Task):
     """A gait preset of `zoco.gaits.GAITS` (named as the task) on the flat scene, at the paper's
-    budget (N 1024, K 200) and `v_des`."""
+    budget (N 1024, K 200) and `v_des`; `tuned`: with the `TUNED` changes."""
 
     name: str
     description: str = ""
     v_des: tuple[float, float, float] = (0.5, 0.0, 0.0)
+    tuned: bool = False
 
     def scene(self, params: dict[str, float]) -> Scene:
         if params:
@@ -29,7 +36,8 @@ class GaitTask(Task):
         return flat_scene()
 
     def default_config(self) -> SolveConfig:
-        return SolveConfig(task=self.name, gait=GaitConfig.of(GAITS[self.name]), v_des=self.v_des)
+        config = SolveConfig(task=self.name, gait=GaitConfig.of(GAITS[self.name]), v_des=self.v_des)
+        return config.updated(TUNED) if self.tuned else config
 
     def contact_plan(self, config: SolveConfig, compiled: CompiledScene) -> ContactPlan:
         """The gait's plan; a gait whose offsets do not match the robot's end-effectors is refused
@@ -44,9 +52,9 @@ class GaitTask(Task):
 
 
 GAIT_TASKS = (
-    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s"),
-    GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s"),
-    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s"),
+    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=True),
+    GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s", tuned=True),
+    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s", tuned=True),
     GaitTask("walk", "flat ground, two feet alternate with double support, v_des = 0.5 m/s (a biped)"),
     GaitTask("hop", "flat ground, two feet together, in place (a biped)", v_des=(0.0, 0.0, 0.0)),
 )
