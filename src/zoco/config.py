@@ -41,6 +41,9 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 """Named config changes (``preset:``, ``--preset``), applied before a config's other fields. ``paper``:
 the paper's Table I, white noise and MuJoCo's implicitfast integrator, where the quadruped gait tasks'
 defaults leave it (`zoco.tasks.gaits.TUNED`); the other tasks' defaults are already the paper's."""
+LEGACY_PRESET = "paper"
+"""The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
+0.1 had the paper's settings only."""
 
 
 class CostConfig(Strict):
@@ -201,13 +204,13 @@ class SolveConfig(Strict):
         """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
         change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
         drops the previous optimizer's own; a preset's changes come before the others. A zoco 0.1
-        ``cem:`` section comes with ``preset: paper``: 0.1 had the paper's settings only."""
+        ``cem:`` section comes with `LEGACY_PRESET`."""
         data = self.model_dump(mode="json")
         new = changes.get("optimizer")
         if isinstance(new, dict) and "name" in new:
             data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
         if "cem" in changes and changes.get("preset") is None:
-            changes = {**changes, "preset": "paper"}
+            changes = {**changes, "preset": LEGACY_PRESET}
         if changes.get("preset") is not None:
             try:
                 data = with_preset(data, changes["preset"])

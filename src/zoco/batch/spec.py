@@ -44,7 +44,7 @@ import yaml
 from zoco.batch.grid import MAX_JOBS, choices
 from zoco.batch.identity import job_id
 from zoco.batch.robustness import parse_robustness
-from zoco.config import GaitConfig, SolveConfig, switched_optimizer, validate, with_preset
+from zoco.config import LEGACY_PRESET, GaitConfig, SolveConfig, switched_optimizer, validate, with_preset
 from zoco.errors import ConfigError, PlanError
 from zoco.files import read_data_file, short
 from zoco.gaits import GAITS
@@ -168,8 +168,7 @@ def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: 
     data = get_task(task).default_config().model_dump(mode="json")
     given = base_pairs + [(k, v) for k, v in params.items() if k != "task"]
     legacy = any(k == "cem" or k.startswith("cem.") for k, _ in given)
-    # zoco 0.1 had the paper's settings only: its cem.* keys come with the paper preset
-    pairs = [(_current_key(k), v) for k, v in given] + ([("preset", "paper")] if legacy and all(
+    pairs = [(_current_key(k), v) for k, v in given] + ([("preset", LEGACY_PRESET)] if legacy and all(
         k != "preset" for k, _ in given) else [])
     # A gait preset replaces the whole gait, a new optimizer its settings and a config preset some of
     # them: they go before fields that change them.
