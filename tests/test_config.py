@@ -40,6 +40,32 @@ model: {collision: feet_base, foot_condim: 3, foot_friction: 0.8, timestep: 0.01
 """The config.yaml that zoco 0.1 saved with the paper trot (N 1024, K 200, seed 0)."""
 
 
+V02_CONFIG = """\
+task: bound
+robot: go2
+horizon: 200
+knots: 20
+seed: 0
+threads: null
+backend: auto
+v_des: [0.5, 0.0, 0.0]
+gait: {period: 0.5, duty: 0.6, offsets: [0.0, 0.0, 0.5, 0.5], stance_start: 0.2, stance_end: 0.0}
+plan_file: null
+warm_start: null
+scene_params: {}
+optimizer: {name: cem, samples: 1024, iterations: 200, init_std: 0.15, frozen_knots: 0, elite_fraction: 0.05,
+  min_std: 0.01, include_mean: true, keep_elites: 0.0, beta_mean: 0.99, beta_cov: 0.3}
+refine: {free_knots: 0, samples: 256, iterations: 100, init_std: 0.15, cost: {}}
+cost: {height: 5.0, orientation: 10.0, joints: 5.0, lin_vel: [5.0, 1.0, 1.0], ang_vel: 1.0, position: 0.0,
+       rest_on_arrival: false, terminal_position: 200.0, terminal_orientation: 20.0, terminal_joints: 10.0,
+       joint_vel: 0.01, ctrl: 0.01, contact: 7.5, forbidden: 0.0, forbidden_patches: [], running_scale: 1.0,
+       norm: squared}
+model: {collision: null, foot_condim: 3, foot_friction: 0.8, contact_dampratio: null, timestep: 0.01,
+  integrator: implicitfast, cone: pyramidal, solver_iterations: 20, ls_iterations: 10}
+"""
+"""The config.yaml that zoco saved with a bound between 0.2 and 2026-12-21 (no colored noise, no preset)."""
+
+
 def test_a_zoco_01_config_is_todays_trot_under_the_paper_preset():
     from zoco.batch.identity import job_id
 
@@ -62,6 +88,25 @@ def test_a_zoco_01_result_config_reruns(tmp_path):
     # zoco 0.1 had the paper's settings only: its cem: section reads with the paper preset
     assert (saved["preset"], saved["optimizer"]["noise_exponent"], saved["model"]["integrator"]) == (
         "paper", 0.0, "implicitfast")
+
+
+def test_a_result_config_saved_before_presets_reruns_on_the_paper_settings(tmp_path):
+    saved_then = yaml.safe_load(V02_CONFIG)
+    bound = zoco.get_task("bound").default_config()
+    assert bound.updated(saved_then) == bound.updated({"preset": "paper"})  # Table I, as it ran then
+    # a config that names some fields only changes today's defaults
+    assert (bound.updated({"optimizer": saved_then["optimizer"]}).optimizer.noise_exponent,
+            bound.updated({"model": saved_then["model"]}).optimizer.noise_exponent) == (-1.0, -1.0)
+    (tmp_path / "config.yaml").write_text(V02_CONFIG)
+    result = runner.invoke(app, ["solve", "bound", "-c", str(tmp_path / "config.yaml"), "-n", "8", "-k", "1",
+                                 "--quiet", "-o", str(tmp_path / "again")])
+    assert result.exit_code == 0, result.output
+    again = yaml.safe_load((tmp_path / "again" / "config.yaml").read_text())
+    assert (again["preset"], again["optimizer"]["noise_exponent"], again["model"]["integrator"]) == (
+        "paper", 0.0, "implicitfast")
+    # today's saved config names its preset, null for the defaults, and reruns on them
+    today = bound.model_dump(mode="json")
+    assert today["preset"] is None and bound.updated(today) == bound
 
 
 def test_the_quadruped_gaits_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():

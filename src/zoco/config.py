@@ -43,7 +43,11 @@ the paper's Table I, white noise and MuJoCo's implicitfast integrator, where the
 defaults leave it (`zoco.tasks.gaits.TUNED`); the other tasks' defaults are already the paper's."""
 LEGACY_PRESET = "paper"
 """The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
-0.1 had the paper's settings only."""
+0.1 had the paper's settings only; and of a result's config.yaml saved before presets (`SAVED_FIELDS`)."""
+SAVED_FIELDS = ("task", "robot", "horizon", "knots", "seed", "optimizer", "cost", "model")
+"""Fields that every saved config.yaml names since zoco 0.2. One that names them all but not ``preset``
+was saved before presets existed (2026-12-23), when every task's defaults were the paper's: it reads
+with `LEGACY_PRESET`, so that it reruns as it ran (a field it names still wins)."""
 
 
 class CostConfig(Strict):
@@ -204,12 +208,12 @@ class SolveConfig(Strict):
         """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
         change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
         drops the previous optimizer's own; a preset's changes come before the others. A zoco 0.1
-        ``cem:`` section comes with `LEGACY_PRESET`."""
+        ``cem:`` section, or a config saved before presets, comes with `LEGACY_PRESET`."""
         data = self.model_dump(mode="json")
         new = changes.get("optimizer")
         if isinstance(new, dict) and "name" in new:
             data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
-        if "cem" in changes and changes.get("preset") is None:
+        if ("cem" in changes and changes.get("preset") is None) or saved_before_presets(changes):
             changes = {**changes, "preset": LEGACY_PRESET}
         if changes.get("preset") is not None:
             try:
@@ -217,6 +221,11 @@ class SolveConfig(Strict):
             except ConfigError as err:
                 raise ConfigError(f"config: {err}") from None
         return validate(_deep_merge(data, changes), "config")
+
+
+def saved_before_presets(changes: dict[str, Any]) -> bool:
+    """Whether config mapping `changes` is a result's config.yaml saved before presets existed."""
+    return "preset" not in changes and all(field in changes for field in SAVED_FIELDS)
 
 
 def with_preset(data: dict[str, Any], preset: Any) -> dict[str, Any]:
