@@ -157,6 +157,10 @@ def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_
                                 "-o", str(tmp_path / "c")])
     assert tuned.exit_code == 0, tuned.output
     assert not np.array_equal(a["qpos"], np.load(tmp_path / "c" / "trajectory.npz")["qpos"])
+    # the header says which physics and noise ran
+    paper = "integrator=implicitfast noise_exponent=0.0"
+    for run, said in ((first, paper), (again, paper), (tuned, "integrator=euler noise_exponent=-1.0")):
+        assert f"robot=go2 {said} backend=" in run.output.splitlines()[0]
 
 
 def test_cem_changes_apply_to_the_cem_optimizer_and_conflicts_are_refused():

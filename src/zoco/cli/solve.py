@@ -86,8 +86,10 @@ def solve(
         fail(str(err))
     o = config.optimizer
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
+    noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
     console.print(f"[bold]{escape(task)}[/]: {o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} "
-                  f"robot={escape(config.robot)} backend={backend_choice} -> {escape(str(out))}")
+                  f"robot={escape(config.robot)} integrator={config.model.integrator}{noise} "
+                  f"backend={backend_choice} -> {escape(str(out))}")
     result = _run(problem, quiet)
     summary = write_result(result, out, force)
     console.print(f"mean contact error {summary['mean_contact_error']:.3f}  distance {summary['distance_m']:.2f} m  "
