@@ -19,7 +19,8 @@ norms, a faster v_des and a running base-position term (`--help` shows their val
 --position 0` gives the paper's v_des and Table II's terms; `--rest-on-arrival` asks the base to
 come to rest once the plan's last foot has landed (`cost.rest_on_arrival`) in the search too;
 `--refine F` sets how many of the last knots the second phase searches (`refine.free_knots`; 0: no
-second phase, as the paper). For probes,
+second phase, as the paper); `--preset paper` gives Table I's white noise and implicitfast instead of
+the task's blue noise under Euler (the results in docs/gap.md before 2026-12-23 ran on it). For probes,
 `--warm-bound V` first solves the flat `bound` task at v_des = V (same N, seed and threads,
 `--warm-iterations` K) and starts every gap solve of that seed from its best knots (README, gap
 section).
@@ -39,6 +40,7 @@ import numpy as np
 from zoco import solver
 from zoco.api import apply_overrides
 from zoco.cli.terminal import sigterm_as_ctrl_c
+from zoco.config import PRESETS
 from zoco.errors import ConfigError, PlanError
 from zoco.outputs.results import write_result
 from zoco.problem import build_problem
@@ -51,9 +53,9 @@ MODES = ("explicit", "implicit")
 def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | None, out: Path,
             v_des: float | None = None, position: float | None = None, warm_start: Path | None = None,
             plan: Path | None = None, rest_on_arrival: bool = False, refine: dict | None = None,
-            every: int = 50) -> dict:
+            every: int = 50, preset: str | None = None) -> dict:
     """One gap solve; `refine`: changes to the task's `refine` (e.g. {"free_knots": 0}), None: none."""
-    config = get_task("gap").default_config()
+    config = get_task("gap").default_config().updated({"preset": preset})
     if mode == "implicit":
         config = get_task("gap").contact_implicit_config(config)
     weights = {"rest_on_arrival": rest_on_arrival, **({} if position is None else {"position": position})}
@@ -78,9 +80,9 @@ def run_one(mode: str, seed: int, samples: int, iterations: int, threads: int | 
 
 
 def solve_flat_bound(v_des: float, seed: int, samples: int, iterations: int, threads: int | None,
-                     out: Path) -> tuple[Path, dict]:
+                     out: Path, preset: str | None = None) -> tuple[Path, dict]:
     """The warm start of `--warm-bound`: the flat bound at `v_des`; its result directory and metrics."""
-    config = apply_overrides(get_task("bound").default_config().updated({"preset": "paper"}), {  # the gap's physics
+    config = apply_overrides(get_task("bound").default_config().updated({"preset": preset}), {  # the gap's physics
         "samples": samples, "iterations": iterations, "seed": seed, "threads": threads, "v_des": (v_des, 0.0, 0.0)})
     directory = out / f"bound-v{v_des:g}-seed{seed}"
     metrics = write_result(solver.run(build_problem(config)), directory)
@@ -129,7 +131,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
         warm_start = None
         if args.warm_bound is not None:
             warm_start, flat = solve_flat_bound(args.warm_bound, seed, args.samples, args.warm_iterations,
-                                                args.threads, args.out)
+                                                args.threads, args.out, args.preset)
             print(f"flat bound at {args.warm_bound:g} m/s, seed {seed}: mean contact error "
                   f"{flat['mean_contact_error']:.3f}, distance {flat['distance_m']:.2f} m, {flat['wall_time_s']:.0f} s",
                   flush=True)
@@ -138,7 +140,7 @@ def runs(args: argparse.Namespace) -> Iterator[dict]:
         for mode in args.modes:
             row = run_one(mode, seed, args.samples, args.iterations, args.threads, args.out, args.v_des,
                           args.position, warm_start, args.plan, args.rest_on_arrival,
-                          None if args.refine is None else {"free_knots": args.refine})
+                          None if args.refine is None else {"free_knots": args.refine}, preset=args.preset)
             print(f"{mode} seed {seed}: {json.dumps(row)}", flush=True)
             yield row
 
@@ -170,6 +172,8 @@ def main() -> None:
     parser.add_argument("--warm-bound", type=float, default=None, metavar="V",
                         help="warm-start each seed from a flat bound solved at v_des = V [default: no warm start]")
     parser.add_argument("--warm-iterations", type=int, default=100, help="K of the flat bound solve")
+    parser.add_argument("--preset", choices=sorted(PRESETS), help="paper: Table I's white noise and implicitfast "
+                        "[default: the task's blue noise under Euler]")
     args = parser.parse_args()
     if args.plan is not None:  # a bad plan file fails here, not after a flat warm-up solve or a first run
         try:
@@ -187,6 +191,8 @@ def main() -> None:
     variant += f", then refining the {refine.describe()}" if refine.free_knots else ", no refinement"
     if args.plan is not None:
         variant += f", plan {args.plan}"
+    if args.preset is not None:
+        variant += f", preset {args.preset}"
     if args.warm_bound is not None:
         variant += f", warm start: flat bound at {args.warm_bound:g} m/s, K = {args.warm_iterations}"
     text = f"gap, N = {args.samples}, K = {args.iterations}{variant}, {machine}\n\n{table(rows)}\n"

@@ -109,11 +109,11 @@ def test_a_result_config_saved_before_presets_reruns_on_the_paper_settings(tmp_p
     assert today["preset"] is None and bound.updated(today) == bound
 
 
-def test_the_quadruped_gaits_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
+def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
     from zoco.config import PRESETS, SolveConfig
     from zoco.gaits import GAITS
     from zoco.settings import ModelConfig
-    from zoco.tasks.gaits import TUNED
+    from zoco.tasks.base import TUNED
 
     for gait in ("trot", "pronk", "bound"):
         tuned = zoco.get_task(gait).default_config()
@@ -125,7 +125,12 @@ def test_the_quadruped_gaits_default_to_blue_noise_under_euler_and_the_paper_pre
     assert {k: set(v) for k, v in PRESETS["paper"].items()} == {k: set(v) for k, v in TUNED.items()}
     assert PRESETS["paper"]["model"] == {"integrator": ModelConfig().integrator}
     assert PRESETS["paper"]["optimizer"] == {"noise_exponent": zoco.CEMConfig().noise_exponent}
-    for task in ("gap", "walk", "hop"):  # their defaults are the paper's already
+    gap = zoco.get_task("gap").default_config()  # the gap's own changes stay under the preset
+    assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent) == (None, "euler", -1.0)
+    paper_gap = gap.updated({"preset": "paper"})
+    assert (paper_gap.model.integrator, paper_gap.optimizer.noise_exponent, paper_gap.optimizer.iterations,
+            paper_gap.cost.position, paper_gap.refine.free_knots) == ("implicitfast", 0.0, 1000, 20.0, 6)
+    for task in ("walk", "hop"):  # their defaults are the paper's already
         default = zoco.get_task(task).default_config()
         assert default.updated({"preset": "paper"}).model_copy(update={"preset": None}) == default
 

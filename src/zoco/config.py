@@ -40,7 +40,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 }
 """Named config changes (``preset:``, ``--preset``), applied before a config's other fields. ``paper``:
 the paper's Table I, white noise and MuJoCo's implicitfast integrator, where the quadruped gait tasks'
-defaults leave it (`zoco.tasks.gaits.TUNED`); the other tasks' defaults are already the paper's."""
+defaults and the gap's leave it (`zoco.tasks.base.TUNED`); the other tasks' defaults are already the paper's."""
 LEGACY_PRESET = "paper"
 """The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
 0.1 had the paper's settings only; and of a result's config.yaml saved before presets (`SAVED_FIELDS`)."""

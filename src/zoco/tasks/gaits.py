@@ -4,7 +4,6 @@ walk and hop for robots with two feet)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from zoco.config import GaitConfig, SolveConfig
 from zoco.errors import ConfigError, PlanError
@@ -12,12 +11,7 @@ from zoco.gaits import GAITS
 from zoco.plan import ContactPlan
 from zoco.scenes.base import Scene, flat_scene
 from zoco.scenes.compile import CompiledScene
-from zoco.tasks.base import Task
-
-TUNED: dict[str, dict[str, Any]] = {"optimizer": {"noise_exponent": -1.0}, "model": {"integrator": "euler"}}
-"""Where the quadruped gaits' defaults leave the paper's Table I: blue noise over the knots and MuJoCo's
-Euler integrator. On the Go2, seeds 3-5, ahead of Table I at 12.8k-204.8k rollouts on every gait but
-the trot at 51.2k, a tie (docs/optimizers.md). ``preset: paper`` (`zoco.config.PRESETS`) undoes them."""
+from zoco.tasks.base import TUNED, Task
 
 
 @dataclass(frozen=True)

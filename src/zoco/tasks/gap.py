@@ -21,7 +21,7 @@ from zoco.robots.base import RobotLayout
 from zoco.scenes.base import Scene
 from zoco.scenes.compile import CompiledScene
 from zoco.scenes.gap import DEFAULTS, PATCHES, gap_scene, scene_params
-from zoco.tasks.base import Task
+from zoco.tasks.base import TUNED, Task
 
 CONTACT_IMPLICIT: dict[str, Any] = {"cost": {"contact": 0.0, "forbidden": 7.5, "forbidden_patches": ["floor"]}}
 """Config changes of the paper's contact-implicit baseline: w_C = 0, w_floor = 7.5."""
@@ -66,10 +66,11 @@ class GapTask(Task):
         for 2 s puts its target 1.3 m ahead (0.6 and 0.7 were measured worse). Then, not in the
         paper, a second phase over the last 6 knots (`refine`) whose reference comes to rest once
         the rear pair has landed on `goal` (`rest_on_arrival`): it took the goal reached from 4 to
-        10 of 10 seeds."""
+        10 of 10 seeds. And the gait tasks' `TUNED`, blue noise under Euler (``preset: paper``:
+        Table I's white noise and implicitfast, the gap's default before 2026-12-23)."""
         config = SolveConfig(task="gap", plan_file=plan_path(), scene_params=dict(DEFAULTS), v_des=(0.65, 0.0, 0.0))
         return config.updated({"optimizer": {"iterations": 1000}, "cost": {"norm": "l2", "position": 20.0},
-                               "refine": {"free_knots": 6, "cost": {"rest_on_arrival": True}}})
+                               "refine": {"free_knots": 6, "cost": {"rest_on_arrival": True}}}).updated(TUNED)
 
     def contact_plan(self, config: SolveConfig, compiled: CompiledScene) -> ContactPlan:
         """The config's plan file, or with ``plan_file: null`` the crossing plan (`crossing_plan`)
