@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.markup import escape
 
 from zoco.cli.terminal import console, fail, sigterm_as_ctrl_c
 from zoco.errors import ConfigError, PlanError
+
+if TYPE_CHECKING:
+    from zoco.config import SolveConfig
 
 
 def list_tasks() -> None:
@@ -84,12 +87,7 @@ def solve(
         check_out(out, force)  # before the solve, not after it
     except ValueError as err:
         fail(str(err))
-    o = config.optimizer
-    then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
-    noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
-    console.print(f"[bold]{escape(task)}[/]: {o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} "
-                  f"robot={escape(config.robot)} integrator={config.model.integrator}{noise} "
-                  f"backend={backend_choice} -> {escape(str(out))}")
+    console.print(f"[bold]{escape(task)}[/]: {_settings_line(config)} backend={backend_choice} -> {escape(str(out))}")
     result = _run(problem, quiet)
     summary = write_result(result, out, force)
     console.print(f"mean contact error {summary['mean_contact_error']:.3f}  distance {summary['distance_m']:.2f} m  "
@@ -103,6 +101,15 @@ def solve(
     if result.interrupted:
         console.print(f"[yellow]interrupted after {result.iterations_done} iterations; best result so far saved[/]")
         raise typer.Exit(130)
+
+
+def _settings_line(config: SolveConfig) -> str:
+    """What a solve runs: optimizer and budget, second phase, seed, robot, integrator and noise."""
+    o = config.optimizer
+    then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
+    noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
+    return (f"{o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} robot={escape(config.robot)} "
+            f"integrator={config.model.integrator}{noise}")
 
 
 def _refine_overrides(no_refine: bool, samples: int | None, iterations: int | None) -> dict | None:
