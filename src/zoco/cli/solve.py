@@ -79,7 +79,7 @@ def solve(
                  # absolute, so the config saved with the result re-runs from any directory
                  "warm_start": str(warm_start.resolve()) if warm_start else None,
                  "refine": _refine_overrides(no_refine, refine_samples, refine_iterations)}
-    problem, backend_choice = _problem(task, config_file, (optimizer, preset), contact_implicit, overrides)
+    problem, backend_choice = _problem(task, config_file, optimizer, preset, contact_implicit, overrides)
     config = problem.config
     variant = "-implicit" if contact_implicit else ""
     out = out or Path("runs") / f"{task}{variant}-seed{config.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -117,10 +117,10 @@ def _refine_overrides(no_refine: bool, samples: int | None, iterations: int | No
     return {k: v for k, v in changes.items() if v is not None} or None
 
 
-def _problem(task: str, config_file: Path | None, first: tuple[str | None, str | None], contact_implicit: bool,
-             overrides: dict) -> tuple:
-    """The problem of the task's defaults, the config file and the options (in that order; `first`,
-    the optimizer's name and the preset, before the file), and the backend that will run it."""
+def _problem(task: str, config_file: Path | None, optimizer: str | None, preset: str | None,
+             contact_implicit: bool, overrides: dict) -> tuple:
+    """The problem of the task's defaults, the config file and the options (in that order; the
+    optimizer's name and the preset before the file), and the backend that will run it."""
     from zoco.api import apply_overrides
     from zoco.problem import build_problem
     from zoco.rollout.registry import resolve_backend
@@ -130,7 +130,6 @@ def _problem(task: str, config_file: Path | None, first: tuple[str | None, str |
     try:
         task_ = get_task(task)
         config = task_.default_config()
-        optimizer, preset = first
         if optimizer is not None:  # first: it says how the config file's optimizer settings read
             config = config.updated({"optimizer": {"name": optimizer}})
         if preset is not None:  # and the file's settings go on top of the preset's
