@@ -213,7 +213,7 @@ class SolveConfig(Strict):
         new = changes.get("optimizer")
         if isinstance(new, dict) and "name" in new:
             data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
-        if ("cem" in changes and changes.get("preset") is None) or saved_before_presets(changes):
+        if reads_with_legacy_preset(changes):
             changes = {**changes, "preset": LEGACY_PRESET}
         if changes.get("preset") is not None:
             try:
@@ -223,9 +223,12 @@ class SolveConfig(Strict):
         return validate(_deep_merge(data, changes), "config")
 
 
-def saved_before_presets(changes: dict[str, Any]) -> bool:
-    """Whether config mapping `changes` is a result's config.yaml saved before presets existed."""
-    return "preset" not in changes and all(field in changes for field in SAVED_FIELDS)
+def reads_with_legacy_preset(changes: dict[str, Any]) -> bool:
+    """Whether config mapping `changes` names no preset and is a zoco 0.1 config (a ``cem:`` section)
+    or a result's config.yaml saved before presets existed (`SAVED_FIELDS`, no ``preset`` key)."""
+    if changes.get("preset") is not None:
+        return False
+    return "cem" in changes or ("preset" not in changes and all(field in changes for field in SAVED_FIELDS))
 
 
 def with_preset(data: dict[str, Any], preset: Any) -> dict[str, Any]:
