@@ -52,10 +52,7 @@ def contact_chart(planned: np.ndarray, realized: np.ndarray, end_effectors, patc
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.28), ncol=len(handles), frameon=False)
     if title:
         ax.set_title(title)
-    fig.tight_layout()
-    with replacing(path) as tmp:
-        fig.savefig(tmp)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _series(per_plan: bool) -> tuple:
@@ -102,6 +99,13 @@ def write_convergence(history: list[dict[str, float]], path: Path, title: str = 
         ax.legend(fontsize=8)
     if title:
         fig.suptitle(title)
+    _save(fig, path)
+
+
+def _save(fig, path: Path) -> None:
+    """Write `fig` to `path` atomically (a reader never sees half a file) and free it."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     with replacing(path) as tmp:
         fig.savefig(tmp)
