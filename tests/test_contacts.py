@@ -1,7 +1,11 @@
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
+import zoco
 from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
 from zoco.settings import ModelConfig
@@ -277,3 +281,15 @@ def test_the_pronk_euler_example_config_is_the_pronk_setting_with_blue_noise_und
     assert result.traj["ctrl"].shape[0] == 400 and result.traj["knots"].shape == (30, 12)
     optimizer = result.config.optimizer
     assert (optimizer.name, optimizer.init_std, optimizer.momentum, optimizer.noise_exponent) == ("mcem", 0.3, 0.6, -1)
+
+
+def test_the_narrow_pronk_euler_example_config_is_pronk_euler_with_init_std_0_2(solve_example):
+    """examples/configs/pronk_euler_narrow.yaml, as docs/optimizers.md runs it at every budget: the
+    setting of pronk_euler.yaml (which carries the paper preset) on today's default, but for a first
+    spread of 0.2."""
+    narrow = solve_example("pronk_euler_narrow.yaml", "pronk").config
+    euler_file = Path(__file__).parents[1] / "examples" / "configs" / "pronk_euler.yaml"
+    euler = zoco.get_task("pronk").default_config().updated(yaml.safe_load(euler_file.read_text()))
+    assert (narrow.optimizer.init_std, euler.optimizer.init_std, euler.preset) == (0.2, 0.3, "paper")
+    differ = {"preset": True, "threads": True, "plan_file": True, "optimizer": {"init_std", "samples", "iterations"}}
+    assert narrow.model_dump(exclude=differ) == euler.model_dump(exclude=differ)
