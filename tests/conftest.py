@@ -74,10 +74,11 @@ def solve_example(tmp_path):
     from zoco.outputs.results import load_result
 
     def solve(name: str, task: str):
+        out = tmp_path / Path(name).stem  # one directory per config: a test may solve several
         result = CliRunner().invoke(app, ["solve", task, "-c", str(EXAMPLE_CONFIGS / name), "-n", "4", "-k", "1",
-                                          "--threads", "1", "-o", str(tmp_path), "-q"])
+                                          "--threads", "1", "-o", str(out), "-q"])
         assert result.exit_code == 0, result.output
-        return load_result(tmp_path)
+        return load_result(out)
 
     return solve
 

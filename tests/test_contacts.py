@@ -1,11 +1,7 @@
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
-import yaml
 
-import zoco
 from zoco.robots.go2_constants import FEET, FOOT_RADIUS, HOME_JOINTS
 from zoco.rollout import create_backend
 from zoco.settings import ModelConfig
@@ -288,8 +284,7 @@ def test_the_narrow_pronk_euler_example_config_is_pronk_euler_with_init_std_0_2(
     setting of pronk_euler.yaml (which carries the paper preset) on today's default, but for a first
     spread of 0.2."""
     narrow = solve_example("pronk_euler_narrow.yaml", "pronk").config
-    euler_file = Path(__file__).parents[1] / "examples" / "configs" / "pronk_euler.yaml"
-    euler = zoco.get_task("pronk").default_config().updated(yaml.safe_load(euler_file.read_text()))
+    euler = solve_example("pronk_euler.yaml", "pronk").config
     assert (narrow.optimizer.init_std, euler.optimizer.init_std, euler.preset) == (0.2, 0.3, "paper")
-    differ = {"preset": True, "threads": True, "plan_file": True, "optimizer": {"init_std", "samples", "iterations"}}
+    differ = {"preset": True, "plan_file": True, "optimizer": {"init_std"}}
     assert narrow.model_dump(exclude=differ) == euler.model_dump(exclude=differ)
