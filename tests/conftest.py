@@ -67,16 +67,18 @@ EXAMPLE_CONFIGS = Path(__file__).parents[1] / "examples" / "configs"
 
 @pytest.fixture
 def solve_example(tmp_path):
-    """`zoco solve TASK -c examples/configs/NAME` at N 4, K 1 on one thread; the result read back."""
+    """`zoco solve TASK -c examples/configs/NAME` (None: on the task's defaults) at N 4, K 1 on one
+    thread; the result read back."""
     from typer.testing import CliRunner
 
     from zoco.cli import app
     from zoco.outputs.results import load_result
 
-    def solve(name: str, task: str):
-        out = tmp_path / Path(name).stem  # one directory per config: a test may solve several
-        result = CliRunner().invoke(app, ["solve", task, "-c", str(EXAMPLE_CONFIGS / name), "-n", "4", "-k", "1",
-                                          "--threads", "1", "-o", str(out), "-q"])
+    def solve(name: str | None, task: str):
+        out = tmp_path / (Path(name).stem if name else task)  # one directory per run: a test may solve several
+        config = ["-c", str(EXAMPLE_CONFIGS / name)] if name else []
+        result = CliRunner().invoke(app, ["solve", task, *config, "-n", "4", "-k", "1", "--threads", "1",
+                                          "-o", str(out), "-q"])
         assert result.exit_code == 0, result.output
         return load_result(out)
 

@@ -112,8 +112,8 @@ def test_a_result_config_saved_before_presets_reruns_on_the_paper_settings(tmp_p
 def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
     from zoco.config import PRESETS, SolveConfig
     from zoco.gaits import GAITS
-    from zoco.settings import ModelConfig
     from zoco.tasks.base import TUNED
+    from zoco.tasks.gaits import PRONK_TUNED
 
     for gait in ("trot", "pronk", "bound"):
         tuned = zoco.get_task(gait).default_config()
@@ -121,10 +121,16 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
         paper = tuned.updated({"preset": "paper"})
         table_i = SolveConfig(task=gait, gait=GaitConfig.of(GAITS[gait]), v_des=(0.5, 0.0, 0.0))
         assert paper.preset == "paper" and paper.model_copy(update={"preset": None}) == table_i
-    # the preset undoes exactly what the gaits' defaults change, to the settings classes' defaults
-    assert {k: set(v) for k, v in PRESETS["paper"].items()} == {k: set(v) for k, v in TUNED.items()}
-    assert PRESETS["paper"]["model"] == {"integrator": ModelConfig().integrator}
-    assert PRESETS["paper"]["optimizer"] == {"noise_exponent": zoco.CEMConfig().noise_exponent}
+    pronk = zoco.get_task("pronk").default_config()
+    assert (pronk.horizon, pronk.knots, pronk.model.timestep, pronk.optimizer.name, pronk.optimizer.init_std,
+            pronk.optimizer.momentum) == (400, 30, 0.005, "mcem", 0.2, 0.6)
+    # the preset sets the settings classes' defaults (Table I), and only where a task's defaults leave them
+    table_i = SolveConfig(task="pronk").model_dump(mode="json")
+    for key, value in PRESETS["paper"].items():
+        assert value == ({k: table_i[key][k] for k in value} if isinstance(value, dict) else table_i[key])
+        assert set(value) <= set(PRONK_TUNED[key]) if isinstance(value, dict) else key in PRONK_TUNED
+    assert {k: set(v) for k, v in TUNED.items()} == {k: {"noise_exponent"} if k == "optimizer" else {"integrator"}
+                                                     for k in PRESETS["paper"] if isinstance(PRESETS["paper"][k], dict)}
     gap = zoco.get_task("gap").default_config()  # the gap's own changes stay under the preset
     assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent) == (None, "euler", -1.0)
     paper_gap = gap.updated({"preset": "paper"})
@@ -161,11 +167,34 @@ def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_
     tuned = runner.invoke(app, ["solve", "pronk", "-n", "8", "-k", "2", "--seed", "3", "--threads", "1", "--quiet",
                                 "-o", str(tmp_path / "c")])
     assert tuned.exit_code == 0, tuned.output
-    assert not np.array_equal(a["qpos"], np.load(tmp_path / "c" / "trajectory.npz")["qpos"])
-    # the header says which physics and noise ran
-    paper = "integrator=implicitfast noise_exponent=0.0"
-    for run, said in ((first, paper), (again, paper), (tuned, "integrator=euler noise_exponent=-1.0")):
+    assert (a["qpos"].shape, np.load(tmp_path / "c" / "trajectory.npz")["qpos"].shape) == ((201, 19), (401, 19))
+    # the header says which optimizer, physics and noise ran
+    paper = "dt=0.01 integrator=implicitfast noise_exponent=0.0"
+    for run, said in ((first, paper), (again, paper), (tuned, "dt=0.005 integrator=euler noise_exponent=-1.0")):
         assert f"robot=go2 {said} backend=" in run.output.splitlines()[0]
+    assert [run.output.split()[1] for run in (first, again, tuned)] == ["cem", "cem", "mcem"]
+
+
+def test_the_paper_preset_goes_before_an_optimizer_named_with_it_on_the_command_line_in_a_file_or_a_spec(
+        tmp_path):
+    from zoco.batch.spec import parse_spec
+
+    pronk = zoco.get_task("pronk").default_config()
+    mppi = pronk.updated({"preset": "paper", "optimizer": {"name": "mppi"}})
+    assert (mppi.optimizer.name, mppi.optimizer.init_std, mppi.horizon, mppi.knots, mppi.model.timestep) == (
+        "mppi", 0.15, 200, 20, 0.01)
+    assert pronk.updated({"optimizer": {"name": "mppi"}}).updated({"preset": "paper"}).optimizer.name == "cem"
+    (tmp_path / "paper.yaml").write_text("preset: paper\noptimizer: {temperature: 2.0}\n")
+    for args in (["--preset", "paper"], ["-c", str(tmp_path / "paper.yaml")]):
+        out = tmp_path / args[0].strip("-")
+        result = runner.invoke(app, ["solve", "pronk", "--optimizer", "mppi", *args, "-n", "8", "-k", "1",
+                                     "--threads", "1", "--quiet", "-o", str(out)])
+        assert result.exit_code == 0, result.output
+        saved = yaml.safe_load((out / "config.yaml").read_text())
+        assert (saved["optimizer"]["name"], saved["optimizer"]["init_std"], saved["horizon"]) == ("mppi", 0.15, 200)
+    assert saved["optimizer"]["temperature"] == 2.0
+    job = parse_spec({"task": "pronk", "base": {"preset": "paper"}, "grid": {"optimizer.name": ["mppi"]}}).jobs[0]
+    assert job.config == mppi
 
 
 def test_cem_changes_apply_to_the_cem_optimizer_and_conflicts_are_refused():
@@ -227,4 +256,4 @@ def test_zoco_solve_prints_progress_lines_when_stdout_is_not_a_terminal(tmp_path
     lines = [line for line in result.output.splitlines() if line.startswith("pronk: iteration")]
     assert [line.split("  ")[0] for line in lines] == ["pronk: iteration 1/3", "pronk: iteration 3/3"]
     assert json.loads((tmp_path / "metrics.json").read_text())["iterations"] == 3
-    assert np.load(tmp_path / "trajectory.npz")["qpos"].shape == (201, 19)
+    assert np.load(tmp_path / "trajectory.npz")["qpos"].shape == (401, 19)  # the pronk's 400 steps of 5 ms

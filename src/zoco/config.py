@@ -35,12 +35,15 @@ Vec3 = tuple[float, float, float]
 DEFAULT_ROBOT = "go2"
 """The robot of a config that names none: the Go2, zoco 0.1's only robot."""
 
-PRESETS: dict[str, dict[str, dict[str, Any]]] = {
-    "paper": {"optimizer": {"noise_exponent": 0.0}, "model": {"integrator": "implicitfast"}},
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"horizon": 200, "knots": 20, "model": {"timestep": 0.01, "integrator": "implicitfast"},
+              "optimizer": {"name": "cem", "init_std": 0.15, "noise_exponent": 0.0}},
 }
-"""Named config changes (``preset:``, ``--preset``), applied before a config's other fields. ``paper``:
-the paper's Table I, white noise and MuJoCo's implicitfast integrator, where the quadruped gait tasks'
-defaults and the gap's leave it (`zoco.tasks.base.TUNED`); the other tasks' defaults are already the paper's."""
+"""Named config changes (``preset:``, ``--preset``), applied before a config's other changes. ``paper``:
+the paper's Table I (the settings classes' defaults) at every setting where a built-in task's defaults
+leave it (`zoco.tasks.base.TUNED`, the pronk's `zoco.tasks.gaits.PRONK_TUNED`): white noise, MuJoCo's
+implicitfast integrator, and the pronk's 10 ms step, 200 steps, 20 knots and CEM at spread 0.15. Other
+tasks' defaults hold these values already, so there it changes nothing."""
 LEGACY_PRESET = "paper"
 """The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
 0.1 had the paper's settings only; and of a result's config.yaml saved before presets (`SAVED_FIELDS`)."""
@@ -207,12 +210,11 @@ class SolveConfig(Strict):
     def updated(self, changes: dict[str, Any]) -> SolveConfig:
         """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
         change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
-        drops the previous optimizer's own; a preset's changes come before the others. A zoco 0.1
+        drops the previous optimizer's own; a preset's changes come first (then the optimizer's name,
+        then the rest: a name given with the preset runs that optimizer on the preset's budget and
+        spread). A zoco 0.1
         ``cem:`` section, or a config saved before presets, comes with `LEGACY_PRESET`."""
         data = self.model_dump(mode="json")
-        new = changes.get("optimizer")
-        if isinstance(new, dict) and "name" in new:
-            data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
         if reads_with_legacy_preset(changes):
             changes = {**changes, "preset": LEGACY_PRESET}
         if changes.get("preset") is not None:
@@ -220,6 +222,9 @@ class SolveConfig(Strict):
                 data = with_preset(data, changes["preset"])
             except ConfigError as err:
                 raise ConfigError(f"config: {err}") from None
+        new = changes.get("optimizer")
+        if isinstance(new, dict) and "name" in new:
+            data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
         return validate(_deep_merge(data, changes), "config")
 
 
@@ -232,13 +237,17 @@ def reads_with_legacy_preset(changes: dict[str, Any]) -> bool:
 
 
 def with_preset(data: dict[str, Any], preset: Any) -> dict[str, Any]:
-    """Config mapping `data` with the changes of `PRESETS[preset]`, less the optimizer settings that
-    its optimizer does not have (CMA-ES draws no colored noise)."""
+    """Config mapping `data` with the changes of `PRESETS[preset]`: its optimizer (switched as
+    `switched_optimizer` does), then its optimizer settings that optimizer has (CMA-ES draws no
+    colored noise), then the rest."""
     if preset not in PRESETS:
         raise ConfigError(f"preset: unknown preset {preset!r}; choose {', '.join(PRESETS)}")
-    own = get_optimizer(data["optimizer"]["name"]).config_class.model_fields
-    changes = {**PRESETS[preset], "optimizer": {k: v for k, v in PRESETS[preset]["optimizer"].items() if k in own}}
-    return _deep_merge(data, changes)
+    changes = PRESETS[preset]
+    settings = changes.get("optimizer", {})
+    optimizer = switched_optimizer(data["optimizer"], settings.get("name", data["optimizer"]["name"]))
+    own = get_optimizer(optimizer["name"]).config_class.model_fields
+    return _deep_merge({**data, "optimizer": optimizer},
+                       {**changes, "optimizer": {k: v for k, v in settings.items() if k in own}})
 
 
 def switched_optimizer(section: dict[str, Any], name: Any) -> dict[str, Any]:

@@ -17,7 +17,7 @@ Each grid key takes a list of choices, a ``range``/``linspace``, or one value; a
 takes a list of lists (``gait.offsets: [[0, 0.5, 0.5, 0]]``). ``grid`` may also be a list of such
 mappings, whose jobs are concatenated. Values apply in this order: the task's defaults, ``base``,
 the grid; a ``gait`` preset replaces the whole gait before ``gait.*`` fields change it;
-``optimizer.name`` goes before the other optimizer fields (switching keeps the budget and spread);
+a ``preset`` then ``optimizer.name`` go before the other fields (switching keeps the budget and spread);
 ``plan_file`` (relative to the spec's folder) replaces the gait; a robot file (``robot``, relative
 to the spec's folder too) is named by its absolute path. ``task`` may be a grid key too. ``cem.*``
 keys (zoco 0.1) are the cem optimizer's ``optimizer.*``.
@@ -170,9 +170,9 @@ def _make_job(index: int, task: Any, base_pairs: list[tuple[str, Any]], params: 
     legacy = any(k == "cem" or k.startswith("cem.") for k, _ in given)
     pairs = [(_current_key(k), v) for k, v in given] + ([("preset", LEGACY_PRESET)] if legacy and all(
         k != "preset" for k, _ in given) else [])
-    # A gait preset replaces the whole gait, a new optimizer its settings and a config preset some of
-    # them: they go before fields that change them.
-    for key, value in sorted(pairs, key=lambda kv: (kv[0] != "gait", kv[0] != "optimizer.name", kv[0] != "preset")):
+    # A gait preset replaces the whole gait, a config preset some settings (the optimizer among them)
+    # and a new optimizer its settings: they go before fields that change them.
+    for key, value in sorted(pairs, key=lambda kv: (kv[0] != "gait", kv[0] != "preset", kv[0] != "optimizer.name")):
         _assign(data, key, value, where)
     if isinstance(data["robot"], str) and is_robot_file(data["robot"]):  # relative to the spec, as plan files
         data["robot"] = str((base_dir / data["robot"]).resolve())

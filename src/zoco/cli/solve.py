@@ -104,12 +104,12 @@ def solve(
 
 
 def _settings_line(config: SolveConfig) -> str:
-    """What a solve runs: optimizer and budget, second phase, seed, robot, integrator and noise."""
+    """What a solve runs: optimizer and budget, second phase, seed, robot, timestep, integrator and noise."""
     o = config.optimizer
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
     return (f"{o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} robot={escape(config.robot)} "
-            f"integrator={config.model.integrator}{noise}")
+            f"dt={config.model.timestep:g} integrator={config.model.integrator}{noise}")
 
 
 def _refine_overrides(no_refine: bool, samples: int | None, iterations: int | None) -> dict | None:
@@ -130,10 +130,9 @@ def _problem(task: str, config_file: Path | None, optimizer: str | None, preset:
     try:
         task_ = get_task(task)
         config = task_.default_config()
-        if optimizer is not None:  # first: it says how the config file's optimizer settings read
-            config = config.updated({"optimizer": {"name": optimizer}})
-        if preset is not None:  # and the file's settings go on top of the preset's
-            config = config.updated({"preset": preset})
+        first = {"preset": preset, "optimizer": {"name": optimizer} if optimizer else None}
+        # the preset, then the optimizer (it says how the file's optimizer settings read), then the file
+        config = config.updated({k: v for k, v in first.items() if v is not None})
         if config_file is not None:
             config = config.updated(_read_config(config_file, task, optimizer))
         if contact_implicit:
@@ -172,4 +171,6 @@ def _read_config(path: Path, task: str, optimizer: str | None) -> dict:
     named = section.get("name") if isinstance(section, dict) else None
     if optimizer is not None and named not in (None, optimizer):
         fail(f"--optimizer {optimizer}, but {path} sets optimizer.name {named!r}: choose one")
+    if optimizer is not None and changes.get("preset") is not None:  # the file's preset goes first
+        changes["optimizer"] = {**(section if isinstance(section, dict) else {}), "name": optimizer}
     return changes

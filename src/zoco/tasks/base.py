@@ -24,7 +24,8 @@ TUNED: dict[str, dict[str, Any]] = {"optimizer": {"noise_exponent": -1.0}, "mode
 """Where the quadruped gaits' and the gap's defaults leave the paper's Table I: blue noise over the knots
 and MuJoCo's Euler integrator. On the Go2, seeds 3-5, ahead of Table I at 12.8k-204.8k rollouts on every
 gait but the trot at 51.2k, a tie (docs/optimizers.md); on the gap, seeds 0-2, at half and at the
-whole of its budget (docs/gap.md). ``preset: paper`` (`zoco.config.PRESETS`) undoes them."""
+whole of its budget (docs/gap.md). The pronk goes further (`zoco.tasks.gaits.PRONK_TUNED`).
+``preset: paper`` (`zoco.config.PRESETS`) undoes them."""
 
 
 class Task(abc.ABC):

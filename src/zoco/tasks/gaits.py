@@ -3,7 +3,8 @@ walk and hop for robots with two feet)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from zoco.config import GaitConfig, SolveConfig
 from zoco.errors import ConfigError, PlanError
@@ -17,12 +18,13 @@ from zoco.tasks.base import TUNED, Task
 @dataclass(frozen=True)
 class GaitTask(Task):
     """A gait preset of `zoco.gaits.GAITS` (named as the task) on the flat scene, at the paper's
-    budget (N 1024, K 200) and `v_des`; `tuned`: with the `TUNED` changes."""
+    budget (N 1024, K 200) and `v_des`; `tuned`: changes from the paper's Table I (`TUNED`,
+    `PRONK_TUNED`), which ``preset: paper`` undoes."""
 
     name: str
     description: str = ""
     v_des: tuple[float, float, float] = (0.5, 0.0, 0.0)
-    tuned: bool = False
+    tuned: dict[str, Any] = field(default_factory=dict)
 
     def scene(self, params: dict[str, float]) -> Scene:
         if params:
@@ -31,7 +33,7 @@ class GaitTask(Task):
 
     def default_config(self) -> SolveConfig:
         config = SolveConfig(task=self.name, gait=GaitConfig.of(GAITS[self.name]), v_des=self.v_des)
-        return config.updated(TUNED) if self.tuned else config
+        return config.updated(self.tuned)
 
     def contact_plan(self, config: SolveConfig, compiled: CompiledScene) -> ContactPlan:
         """The gait's plan; a gait whose offsets do not match the robot's end-effectors is refused
@@ -45,10 +47,19 @@ class GaitTask(Task):
         return super().contact_plan(config, compiled)
 
 
+PRONK_TUNED: dict[str, Any] = {
+    "horizon": 400, "knots": 30, "model": {**TUNED["model"], "timestep": 0.005},
+    "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6}}
+"""The pronk's defaults since 2026-12-24: `TUNED` on a 5 ms step (the same 2 s in 400 steps, each
+rollout twice the simulation), 30 knots, and momentum CEM (gamma 0.6) from a spread of 0.2. On the Go2,
+seeds 3-5, ahead of Table I on the means at 12.8k-204.8k rollouts, and of `TUNED` from 25.6k; behind
+`TUNED` at 12.8k on seeds 3 and 4 (docs/optimizers.md). ``examples/configs/pronk_euler_narrow.yaml``
+names the same settings."""
+
 GAIT_TASKS = (
-    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=True),
-    GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s", tuned=True),
-    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s", tuned=True),
+    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=TUNED),
+    GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s, 5 ms steps", tuned=PRONK_TUNED),
+    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s", tuned=TUNED),
     GaitTask("walk", "flat ground, two feet alternate with double support, v_des = 0.5 m/s (a biped)"),
     GaitTask("hop", "flat ground, two feet together, in place (a biped)", v_des=(0.0, 0.0, 0.0)),
 )
