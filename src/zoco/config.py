@@ -209,11 +209,11 @@ class SolveConfig(Strict):
 
     def updated(self, changes: dict[str, Any]) -> SolveConfig:
         """A copy with `changes` (a nested mapping, as in a config file) applied and validated. A
-        change of the optimizer's name keeps the common settings (budget, spread, frozen knots) and
-        drops the previous optimizer's own; a preset's changes come first (then the optimizer's name,
-        then the rest: a name given with the preset runs that optimizer on the preset's budget and
-        spread). A zoco 0.1
-        ``cem:`` section, or a config saved before presets, comes with `LEGACY_PRESET`."""
+        preset's changes come first, then a change of the optimizer's name, then the rest. The name
+        change keeps the common settings (budget, spread, frozen knots) and drops the previous
+        optimizer's own, so a name given with a preset runs that optimizer on the preset's budget
+        and spread. A zoco 0.1 ``cem:`` section, or a config saved before presets, comes with
+        `LEGACY_PRESET`."""
         data = self.model_dump(mode="json")
         if reads_with_legacy_preset(changes):
             changes = {**changes, "preset": LEGACY_PRESET}
