@@ -124,6 +124,9 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     pronk = zoco.get_task("pronk").default_config()
     assert (pronk.horizon, pronk.knots, pronk.model.timestep, pronk.optimizer.name, pronk.optimizer.init_std,
             pronk.optimizer.momentum) == (400, 30, 0.005, "mcem", 0.2, 0.6)
+    # a pronk config.yaml saved on the blue-noise default before 2026-12-24 reruns as it ran
+    before = SolveConfig(task="pronk", gait=GaitConfig.of(GAITS["pronk"]), v_des=(0.5, 0.0, 0.0)).updated(TUNED)
+    assert pronk.updated(before.model_dump(mode="json")) == before
     # the preset sets the settings classes' defaults (Table I), and only where a task's defaults leave them
     table_i = SolveConfig(task="pronk").model_dump(mode="json")
     for key, value in PRESETS["paper"].items():
