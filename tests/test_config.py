@@ -109,6 +109,12 @@ def test_a_result_config_saved_before_presets_reruns_on_the_paper_settings(tmp_p
     assert today["preset"] is None and bound.updated(today) == bound
 
 
+def _leaves(mapping: dict, prefix: str = "") -> dict:
+    """A nested mapping's values by dotted path."""
+    return {k: v for key, value in mapping.items() for k, v in (
+        _leaves(value, f"{prefix}{key}.") if isinstance(value, dict) else {f"{prefix}{key}": value}).items()}
+
+
 def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
     from zoco.config import PRESETS, SolveConfig
     from zoco.gaits import GAITS
@@ -127,13 +133,11 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     # a pronk config.yaml saved on the blue-noise default before 2026-12-24 reruns as it ran
     before = SolveConfig(task="pronk", gait=GaitConfig.of(GAITS["pronk"]), v_des=(0.5, 0.0, 0.0)).updated(TUNED)
     assert pronk.updated(before.model_dump(mode="json")) == before
-    # the preset sets the settings classes' defaults (Table I), and only where a task's defaults leave them
-    table_i = SolveConfig(task="pronk").model_dump(mode="json")
-    for key, value in PRESETS["paper"].items():
-        assert value == ({k: table_i[key][k] for k in value} if isinstance(value, dict) else table_i[key])
-        assert set(value) <= set(PRONK_TUNED[key]) if isinstance(value, dict) else key in PRONK_TUNED
-    assert {k: set(v) for k, v in TUNED.items()} == {k: {"noise_exponent"} if k == "optimizer" else {"integrator"}
-                                                     for k in PRESETS["paper"] if isinstance(PRESETS["paper"][k], dict)}
+    # the preset sets the settings classes' defaults (Table I) at exactly the fields the tasks tune, but
+    # mcem's own momentum, which the switch to cem drops
+    table_i, preset = _leaves(SolveConfig(task="pronk").model_dump(mode="json")), _leaves(PRESETS["paper"])
+    assert preset == {path: table_i[path] for path in preset}
+    assert set(preset) == set(_leaves(TUNED)) | set(_leaves(PRONK_TUNED)) - {"optimizer.momentum"}
     gap = zoco.get_task("gap").default_config()  # the gap's own changes stay under the preset
     assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent) == (None, "euler", -1.0)
     paper_gap = gap.updated({"preset": "paper"})
