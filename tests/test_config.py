@@ -109,13 +109,8 @@ def test_a_result_config_saved_before_presets_reruns_on_the_paper_settings(tmp_p
     assert today["preset"] is None and bound.updated(today) == bound
 
 
-def _leaves(mapping: dict, prefix: str = "") -> dict:
-    """A nested mapping's values by dotted path."""
-    return {k: v for key, value in mapping.items() for k, v in (
-        _leaves(value, f"{prefix}{key}.") if isinstance(value, dict) else {f"{prefix}{key}": value}).items()}
-
-
 def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_the_paper_preset_is_table_i():
+    from zoco.batch.spec import _flatten
     from zoco.config import PRESETS, SolveConfig
     from zoco.gaits import GAITS
     from zoco.tasks.base import TUNED
@@ -135,9 +130,11 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     assert pronk.updated(before.model_dump(mode="json")) == before
     # the preset sets the settings classes' defaults (Table I) at exactly the fields the tasks tune, but
     # mcem's own momentum, which the switch to cem drops
-    table_i, preset = _leaves(SolveConfig(task="pronk").model_dump(mode="json")), _leaves(PRESETS["paper"])
+    table_i = dict(_flatten(SolveConfig(task="pronk").model_dump(mode="json")))
+    preset = dict(_flatten(PRESETS["paper"]))
     assert preset == {path: table_i[path] for path in preset}
-    assert set(preset) == set(_leaves(TUNED)) | set(_leaves(PRONK_TUNED)) - {"optimizer.momentum"}
+    tuned = {path for changes in (TUNED, PRONK_TUNED) for path, _ in _flatten(changes)}
+    assert set(preset) == tuned - {"optimizer.momentum"}
     gap = zoco.get_task("gap").default_config()  # the gap's own changes stay under the preset
     assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent) == (None, "euler", -1.0)
     paper_gap = gap.updated({"preset": "paper"})
@@ -200,6 +197,11 @@ def test_the_paper_preset_goes_before_an_optimizer_named_with_it_on_the_command_
         saved = yaml.safe_load((out / "config.yaml").read_text())
         assert (saved["optimizer"]["name"], saved["optimizer"]["init_std"], saved["horizon"]) == ("mppi", 0.15, 200)
     assert saved["optimizer"]["temperature"] == 2.0
+    (tmp_path / "bad.yaml").write_text("preset: paper\noptimizer: 5\n")  # --optimizer does not paper over it
+    bad = runner.invoke(app, ["solve", "pronk", "--optimizer", "mppi", "-c", str(tmp_path / "bad.yaml"), "-n", "8",
+                              "-k", "1", "--quiet", "-o", str(tmp_path / "bad")])
+    assert bad.exit_code == 2 and "config: optimizer: Input should be a valid dictionary" in bad.output
+    assert not (tmp_path / "bad").exists()
     job = parse_spec({"task": "pronk", "base": {"preset": "paper"}, "grid": {"optimizer.name": ["mppi"]}}).jobs[0]
     assert job.config == mppi
 

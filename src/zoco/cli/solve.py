@@ -171,6 +171,6 @@ def _read_config(path: Path, task: str, optimizer: str | None) -> dict:
     named = section.get("name") if isinstance(section, dict) else None
     if optimizer is not None and named not in (None, optimizer):
         fail(f"--optimizer {optimizer}, but {path} sets optimizer.name {named!r}: choose one")
-    if optimizer is not None and changes.get("preset") is not None:  # the file's preset goes first
-        changes["optimizer"] = {**(section if isinstance(section, dict) else {}), "name": optimizer}
+    if optimizer is not None and isinstance(section, (dict, type(None))):  # after a preset the file names
+        changes["optimizer"] = {**(section or {}), "name": optimizer}
     return changes
