@@ -184,3 +184,17 @@ def test_orientation_error_is_the_geodesic_angle():
     half = 0.35
     quats = np.array([[1.0, 0, 0, 0], [np.cos(half), np.sin(half), 0, 0], [-np.cos(half), 0, -np.sin(half), 0]])
     np.testing.assert_allclose(orientation_error(quats), [0.0, 0.7, 0.7], atol=1e-7)
+
+
+def test_the_velocity_tracking_example_config_adds_the_path_term_and_reprices_joints_and_contacts(solve_example):
+    """examples/configs/velocity_tracking.yaml, as docs/optimizers.md runs it: the task's defaults
+    with the running path term on, the joints' pull weaker and each contact mismatch dearer."""
+    result = solve_example("velocity_tracking.yaml", "trot")
+    cost, default = result.config.cost, CostConfig()
+    assert (cost.position, cost.joints, cost.contact) == (100.0, 1.0, 30.0)
+    assert cost.model_dump(exclude={"position", "joints", "contact"}) == default.model_dump(
+        exclude={"position", "joints", "contact"})
+    terms = result.metrics["cost_terms"]
+    assert terms["position"] > 0
+    assert result.metrics["contact_errors"] > 0 and terms["contact"] == 30.0 * result.metrics["contact_errors"]
+    assert result.config.optimizer.noise_exponent == -1  # the trot's own defaults underneath, not Table I

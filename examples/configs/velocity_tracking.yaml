@@ -1,0 +1,13 @@
+# Velocity tracking (item 4 of issue 33; off Table II): the gaits cover about 90 % of v_des T, at a
+# price in contact error.
+#   zoco solve trot -c examples/configs/velocity_tracking.yaml
+# Three changes to the cost, on top of the task's defaults: a running term toward the straight path
+# p_0 + v_des t dt (position 100; the default 0), a weaker pull toward the nominal joints, which
+# lets the legs stride (joints 1; Table II: 5), and dearer contacts, which buy back part of the
+# accuracy the path term costs (w_C 30 a mismatched pair; Table II: 7.5). Measured on the Go2 at a
+# quarter of the paper's budget, seeds 3-5 (docs/optimizers.md, "Velocity tracking"): 0.89-0.94 m
+# of 1.0, at two to four times the defaults' contact error. So not a default.
+cost:
+  position: 100.0
+  joints: 1.0
+  contact: 30.0
