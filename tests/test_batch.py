@@ -197,6 +197,15 @@ def test_a_preset_in_a_spec_sets_the_paper_settings_and_not_the_job_id():
         parse_spec({"task": "trot", "grid": {"preset": ["papr"]}})
 
 
+def test_a_pronk_spec_naming_the_earlier_noise_resumes_the_ids_of_the_pronks_default_before_it():
+    def job_id(base):
+        return parse_spec({"task": "pronk", "base": base, "grid": {"seed": [0]}}).jobs[0].job_id
+
+    # recorded on the pronk's default of earlier on 2026-12-24 (noise_exponent -1), with an empty base
+    assert job_id({"optimizer": {"noise_exponent": -1.0}}) == "7bc368d4420be0a4" != job_id({})
+    assert job_id({"optimizer": {"noise_exponent": -0.5}}) == job_id({})
+
+
 def test_example_spec_is_a_handful_of_short_jobs():
     spec = load_spec(Path(__file__).parents[1] / "examples" / "batch" / "small.yaml")
     assert 4 <= len(spec.jobs) <= 16

@@ -116,9 +116,9 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     from zoco.tasks.base import TUNED
     from zoco.tasks.gaits import PRONK_TUNED
 
-    for gait in ("trot", "pronk", "bound"):
+    for gait, beta in (("trot", -1.0), ("pronk", -0.5), ("bound", -1.0)):
         tuned = zoco.get_task(gait).default_config()
-        assert (tuned.preset, tuned.model.integrator, tuned.optimizer.noise_exponent) == (None, "euler", -1.0)
+        assert (tuned.preset, tuned.model.integrator, tuned.optimizer.noise_exponent) == (None, "euler", beta)
         paper = tuned.updated({"preset": "paper"})
         table_i = SolveConfig(task=gait, gait=GaitConfig.of(GAITS[gait]), v_des=(0.5, 0.0, 0.0))
         assert paper.preset == "paper" and paper.model_copy(update={"preset": None}) == table_i
@@ -128,6 +128,8 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     # a pronk config.yaml saved on the blue-noise default before 2026-12-24 reruns as it ran
     before = SolveConfig(task="pronk", gait=GaitConfig.of(GAITS["pronk"]), v_des=(0.5, 0.0, 0.0)).updated(TUNED)
     assert pronk.updated(before.model_dump(mode="json")) == before
+    narrow = before.updated({**PRONK_TUNED, "optimizer": {**PRONK_TUNED["optimizer"], "noise_exponent": -1.0}})
+    assert pronk.updated(narrow.model_dump(mode="json")) == narrow != pronk  # and one saved on beta -1
     # the preset sets the settings classes' defaults (Table I) at exactly the fields the tasks tune, but
     # mcem's own momentum, which the switch to cem drops
     table_i = dict(_flatten(SolveConfig(task="pronk").model_dump(mode="json")))
@@ -174,7 +176,7 @@ def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_
     assert (a["qpos"].shape, np.load(tmp_path / "c" / "trajectory.npz")["qpos"].shape) == ((201, 19), (401, 19))
     # the header says which optimizer, physics and noise ran
     paper = "dt=0.01 integrator=implicitfast noise_exponent=0.0"
-    for run, said in ((first, paper), (again, paper), (tuned, "dt=0.005 integrator=euler noise_exponent=-1.0")):
+    for run, said in ((first, paper), (again, paper), (tuned, "dt=0.005 integrator=euler noise_exponent=-0.5")):
         assert f"robot=go2 {said} backend=" in run.output.splitlines()[0]
     assert [run.output.split()[1] for run in (first, again, tuned)] == ["cem", "cem", "mcem"]
 

@@ -279,16 +279,26 @@ def test_the_pronk_euler_example_config_is_the_pronk_setting_with_blue_noise_und
     assert (optimizer.name, optimizer.init_std, optimizer.momentum, optimizer.noise_exponent) == ("mcem", 0.3, 0.6, -1)
 
 
-def test_the_narrow_pronk_euler_example_config_is_pronk_euler_with_init_std_0_2_and_the_pronks_default(
-        solve_example):
+def test_the_narrow_pronk_euler_example_config_is_pronk_euler_with_init_std_0_2(solve_example):
     """examples/configs/pronk_euler_narrow.yaml, as docs/optimizers.md runs it at every budget: the
-    setting of pronk_euler.yaml (which carries the paper preset) but for a first spread of 0.2, and
-    since 2026-12-24 the pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
-    narrow = solve_example("pronk_euler_narrow.yaml", "pronk")
+    setting of pronk_euler.yaml (which carries the paper preset) but for a first spread of 0.2; the
+    pronk's default earlier on 2026-12-24."""
+    narrow = solve_example("pronk_euler_narrow.yaml", "pronk").config
     euler = solve_example("pronk_euler.yaml", "pronk").config
-    assert (narrow.config.optimizer.init_std, euler.optimizer.init_std, euler.preset) == (0.2, 0.3, "paper")
+    assert (narrow.optimizer.init_std, euler.optimizer.init_std, euler.preset) == (0.2, 0.3, "paper")
     differ = {"preset": True, "plan_file": True, "optimizer": {"init_std"}}
-    assert narrow.config.model_dump(exclude=differ) == euler.model_dump(exclude=differ)
+    assert narrow.model_dump(exclude=differ) == euler.model_dump(exclude=differ)
+
+
+def test_the_half_blue_pronk_example_config_is_the_narrow_one_with_beta_minus_0_5_and_the_pronks_default(
+        solve_example):
+    """examples/configs/pronk_half_blue.yaml: pronk_euler_narrow.yaml with the knots' noise at
+    -0.5 instead of -1, and the pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
+    half_blue = solve_example("pronk_half_blue.yaml", "pronk")
+    narrow = solve_example("pronk_euler_narrow.yaml", "pronk").config
+    assert (half_blue.config.optimizer.noise_exponent, narrow.optimizer.noise_exponent) == (-0.5, -1.0)
+    differ = {"plan_file": True, "optimizer": {"noise_exponent"}}
+    assert half_blue.config.model_dump(exclude=differ) == narrow.model_dump(exclude=differ)
     default = solve_example(None, "pronk")
-    assert default.config.model_dump(exclude={"plan_file"}) == narrow.config.model_dump(exclude={"plan_file"})
-    np.testing.assert_array_equal(default.traj["qpos"], narrow.traj["qpos"])
+    assert default.config.model_dump(exclude={"plan_file"}) == half_blue.config.model_dump(exclude={"plan_file"})
+    np.testing.assert_array_equal(default.traj["qpos"], half_blue.traj["qpos"])

@@ -49,12 +49,14 @@ class GaitTask(Task):
 
 PRONK_TUNED: dict[str, Any] = {
     "horizon": 400, "knots": 30, "model": {**TUNED["model"], "timestep": 0.005},
-    "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6}}
-"""The pronk's defaults since 2026-12-24: `TUNED` on a 5 ms step (the same 2 s in 400 steps, each
-rollout twice the simulation), 30 knots, and momentum CEM (gamma 0.6) from a spread of 0.2. On the Go2,
-seeds 3-5, ahead of Table I on the means at 12.8k-204.8k rollouts, and of `TUNED` from 25.6k; behind
-`TUNED` at 12.8k on seeds 3 and 4 (docs/optimizers.md). ``examples/configs/pronk_euler_narrow.yaml``
-names the same settings."""
+    "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6, "noise_exponent": -0.5}}
+"""The pronk's defaults since 2026-12-24: Euler on a 5 ms step (the same 2 s in 400 steps, each
+rollout twice the simulation), 30 knots, and momentum CEM (gamma 0.6) from a spread of 0.2, under
+noise half as blue as the other gaits' (beta -0.5). On the Go2, seeds 3-5, ahead of Table I at each
+budget measured, 12.8k-204.8k rollouts, and within the paper's 0.02 from 51.2k
+(docs/optimizers.md); behind the default it replaced on Barkour v0 (docs/robots.md).
+``examples/configs/pronk_half_blue.yaml`` names the same settings;
+``pronk_euler_narrow.yaml`` (beta -1) is the default it replaced, earlier on 2026-12-24."""
 
 GAIT_TASKS = (
     GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=TUNED),
