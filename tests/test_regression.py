@@ -5,7 +5,8 @@ MuJoCo 4.0.1, numpy 2.4, one rollout thread: every later change to the package l
 optimizer or task interfaces must reproduce them exactly. The last bits of the rolled-out states
 depend on the CPU (libraries pick their kernels for it at run time, e.g. numpy's OpenBLAS): an AMD
 EPYC (Zen 3, no AVX-512) gives the same knots and contact errors and costs within 1e-15 relative,
-recorded beside them (2026-12-22, the same code). A CPU is matched to a record by its vendor and
+recorded beside them (2026-12-22, the same code); an AMD EPYC with AVX-512 gives that record bit
+for bit (2026-12-24). A CPU is matched to a record by its vendor and
 AVX-512; on one with no record the exact test skips and the round-off test still holds it to both.
 A new MuJoCo or numpy release may legitimately change the last bits (then rerun this file as a
 script, `python tests/test_regression.py`, which prints this CPU's kind and current values, and say
@@ -51,6 +52,7 @@ RECORDED = {"x86_64 GenuineIntel avx512": {
             ["9101.440775819316", "9424.723813551751", "9330.222233869705", "9206.03592485411",
              "9427.119359221906", "9320.001503505939"]),
 }}
+RECORDED["x86_64 AuthenticAMD avx512"] = RECORDED["x86_64 AuthenticAMD no-avx512"]
 """Per CPU kind (`cpu_kind`), per task: best cost, sha256 prefixes of the best knots (normalized)
 and of qpos, contact errors, and each iteration's best cost (search, then the gap's refinement)."""
 TASKS = sorted(RECORDED["x86_64 GenuineIntel avx512"])
