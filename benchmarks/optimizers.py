@@ -15,8 +15,8 @@ variant, one panel per gait) are written beside it.
 iterations), e.g. ``{cem-keep: {name: cem, keep_elites: 0.2}}``, or its config sections by name when
 a variant changes more than the optimizer, e.g. ``{damped: {preset: paper, optimizer: {init_std: 0.3},
 model: {contact_dampratio: 3.0}}}``; the built-in labels are VARIANTS. Each applies to the task's
-defaults, the gait tasks' blue noise under Euler, unless it has ``preset: paper`` (Table I's white
-noise under implicitfast), as every built-in variant but ``default`` has.
+defaults (the gait tasks' blue noise under Euler; the pronk's own setting), unless it has
+``preset: paper`` (Table I's white noise under implicitfast), as every built-in variant but ``default`` has.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ BUDGETS = {12800: (128, 100), 25600: (256, 100), 51200: (512, 100), 204800: (102
 PAPER_PHYSICS = {"preset": "paper"}
 """Table I's white noise under implicitfast, where the gait tasks' defaults have blue noise under Euler."""
 VARIANTS = {
-    "default": {"optimizer": {"name": "cem"}},  # the gait tasks' defaults: the paper's CEM, blue noise, Euler
+    "default": {},  # each task's own defaults (the pronk's: mcem on 5 ms steps)
     "cem": {**PAPER_PHYSICS, "optimizer": {"name": "cem"}},  # the paper's Table I
     "mcem": {**PAPER_PHYSICS, "optimizer": {"name": "mcem", "momentum": 0.6}},
     "mppi": {**PAPER_PHYSICS, "optimizer": {"name": "mppi", "adaptive_ess": 0.02, "std_decay": 0.98, "min_std": 0.02}},
@@ -96,14 +96,20 @@ def sections(variant: dict) -> dict:
     return variant if "optimizer" in variant else {"optimizer": variant}
 
 
+def config_of(variant: dict, gait: str, seed: int, budget: int, threads: int) -> zoco.SolveConfig:
+    """The solve of one record: the gait task's defaults, the variant's changes, the budget's N and K."""
+    samples, iterations = BUDGETS[budget]
+    changes = sections(variant)
+    return zoco.get_task(gait).default_config().updated(
+        {**changes, "optimizer": {**changes["optimizer"], "samples": samples, "iterations": iterations},
+         "seed": seed, "threads": threads})
+
+
 def run(label: str, variant: dict, gait: str, seed: int, budget: int, threads: int) -> dict:
     samples, iterations = BUDGETS[budget]
     changes = sections(variant)
     optimizer = changes["optimizer"]
-    config = zoco.get_task(gait).default_config().updated(
-        {**changes, "optimizer": {**optimizer, "samples": samples, "iterations": iterations}, "seed": seed,
-         "threads": threads})
-    summary = summarize(solver.run(zoco.build_problem(config)))
+    summary = summarize(solver.run(zoco.build_problem(config_of(variant, gait, seed, budget, threads))))
     others = {name: section for name, section in changes.items() if name != "optimizer"}
     record = {"optimizer": label, "settings": optimizer, **({"other_settings": others} if others else {}),
               "gait": gait, "seed": seed, "rollouts": budget,

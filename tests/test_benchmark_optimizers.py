@@ -43,6 +43,16 @@ def test_a_variant_given_as_an_optimizer_section_is_that_section(comparison):
     assert comparison.sections(comparison.VARIANTS["cem-damped"])["model"] == {"contact_dampratio": 3.0}
 
 
+def test_the_default_variant_runs_each_gait_task_on_its_own_defaults(comparison):
+    import zoco
+
+    for gait in ("trot", "pronk"):
+        config = comparison.config_of(comparison.VARIANTS["default"], gait, 3, 12800, 1)
+        default = zoco.get_task(gait).default_config()
+        assert config == default.updated({"optimizer": {"samples": 4, "iterations": 2}, "seed": 3, "threads": 1})
+    assert (config.optimizer.name, config.optimizer.noise_exponent) == ("mcem", -0.5)  # the pronk's
+
+
 def test_the_table_gives_mean_and_worst_per_budget_and_the_last_budgets_cost_only(comparison):
     def record(label, budget, error, cost):
         return {"optimizer": label, "gait": "trot", "rollouts": budget, "mean_contact_error": error, "cost": cost}
