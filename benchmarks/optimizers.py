@@ -106,10 +106,11 @@ def config_of(variant: dict, gait: str, seed: int, budget: int, threads: int) ->
 
 
 def run(label: str, variant: dict, gait: str, seed: int, budget: int, threads: int) -> dict:
-    samples, iterations = BUDGETS[budget]
+    config = config_of(variant, gait, seed, budget, threads)
+    samples, iterations = config.optimizer.samples, config.optimizer.iterations
     changes = sections(variant)
     optimizer = changes["optimizer"]
-    summary = summarize(solver.run(zoco.build_problem(config_of(variant, gait, seed, budget, threads))))
+    summary = summarize(solver.run(zoco.build_problem(config)))
     others = {name: section for name, section in changes.items() if name != "optimizer"}
     record = {"optimizer": label, "settings": optimizer, **({"other_settings": others} if others else {}),
               "gait": gait, "seed": seed, "rollouts": budget,

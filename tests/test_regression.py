@@ -52,9 +52,9 @@ RECORDED = {"x86_64 GenuineIntel avx512": {
             ["9101.440775819316", "9424.723813551751", "9330.222233869705", "9206.03592485411",
              "9427.119359221906", "9320.001503505939"]),
 }}
-RECORDED["x86_64 AuthenticAMD avx512"] = RECORDED["x86_64 AuthenticAMD no-avx512"]
 """Per CPU kind (`cpu_kind`), per task: best cost, sha256 prefixes of the best knots (normalized)
 and of qpos, contact errors, and each iteration's best cost (search, then the gap's refinement)."""
+RECORDED["x86_64 AuthenticAMD avx512"] = RECORDED["x86_64 AuthenticAMD no-avx512"]
 TASKS = sorted(RECORDED["x86_64 GenuineIntel avx512"])
 
 
