@@ -190,20 +190,23 @@ def test_a_preset_in_a_spec_sets_the_paper_settings_and_not_the_job_id():
     tuned, paper = (j.config for j in spec.jobs)
     assert (tuned.model.integrator, tuned.optimizer.noise_exponent) == ("euler", -1.0)
     assert (paper.preset, paper.model.integrator, paper.optimizer.noise_exponent) == ("paper", "implicitfast", 0.0)
-    explicit = parse_spec({"task": "trot", "base": {"optimizer": {"samples": 8, "iterations": 2, "noise_exponent": 0.0},
+    explicit = parse_spec({"task": "trot", "base": {"optimizer": {"samples": 8, "iterations": 2, "noise_exponent": 0.0,
+                                                                  "min_elites": 1},
                                                     "model": {"integrator": "implicitfast"}}})
     assert explicit.jobs[0].job_id == spec.jobs[1].job_id != spec.jobs[0].job_id
     with pytest.raises(ConfigError, match=r"^spec job 0 \(preset=papr\): preset: unknown preset 'papr'; choose paper$"):
         parse_spec({"task": "trot", "grid": {"preset": ["papr"]}})
 
 
-def test_a_pronk_spec_naming_the_earlier_noise_resumes_the_ids_of_the_pronks_default_before_it():
+def test_a_pronk_spec_naming_the_earlier_settings_resumes_the_ids_of_the_pronks_defaults_before():
     def job_id(base):
         return parse_spec({"task": "pronk", "base": base, "grid": {"seed": [0]}}).jobs[0].job_id
 
-    # recorded on the pronk's default of earlier on 2026-12-24 (noise_exponent -1), with an empty base
-    assert job_id({"optimizer": {"noise_exponent": -1.0}}) == "7bc368d4420be0a4" != job_id({})
-    assert job_id({"optimizer": {"noise_exponent": -0.5}}) == job_id({})
+    # recorded on the pronk's defaults of earlier on 2026-12-24, with an empty base: 30 knots, no floor on
+    # the elites, at noise_exponent -1, then -0.5
+    assert job_id({"knots": 30, "optimizer": {"noise_exponent": -1.0, "min_elites": 1}}) == "7bc368d4420be0a4"
+    assert job_id({"knots": 30, "optimizer": {"min_elites": 1}}) == "29f9b173f5cc8e36" != job_id({})
+    assert job_id({"knots": 25, "optimizer": {"noise_exponent": -0.5, "min_elites": 26}}) == job_id({})
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

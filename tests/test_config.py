@@ -114,31 +114,39 @@ def test_the_quadruped_gaits_and_the_gap_default_to_blue_noise_under_euler_and_t
     from zoco.config import PRESETS, SolveConfig
     from zoco.gaits import GAITS
     from zoco.tasks.base import TUNED
-    from zoco.tasks.gaits import PRONK_TUNED
+    from zoco.tasks.gaits import PRONK_TUNED, TROT_BOUND_TUNED
 
-    for gait, beta in (("trot", -1.0), ("pronk", -0.5), ("bound", -1.0)):
+    for gait, beta, floor in (("trot", -1.0, 16), ("pronk", -0.5, 26), ("bound", -1.0, 16)):
         tuned = zoco.get_task(gait).default_config()
-        assert (tuned.preset, tuned.model.integrator, tuned.optimizer.noise_exponent) == (None, "euler", beta)
+        assert (tuned.preset, tuned.model.integrator, tuned.optimizer.noise_exponent, tuned.optimizer.min_elites) == (
+            None, "euler", beta, floor)
         paper = tuned.updated({"preset": "paper"})
         table_i = SolveConfig(task=gait, gait=GaitConfig.of(GAITS[gait]), v_des=(0.5, 0.0, 0.0))
         assert paper.preset == "paper" and paper.model_copy(update={"preset": None}) == table_i
     pronk = zoco.get_task("pronk").default_config()
     assert (pronk.horizon, pronk.knots, pronk.model.timestep, pronk.optimizer.name, pronk.optimizer.init_std,
-            pronk.optimizer.momentum) == (400, 30, 0.005, "mcem", 0.2, 0.6)
+            pronk.optimizer.momentum, pronk.optimizer.min_elites) == (400, 25, 0.005, "mcem", 0.2, 0.6, 26)
     # a pronk config.yaml saved on the blue-noise default before 2026-12-24 reruns as it ran
     before = SolveConfig(task="pronk", gait=GaitConfig.of(GAITS["pronk"]), v_des=(0.5, 0.0, 0.0)).updated(TUNED)
     assert pronk.updated(before.model_dump(mode="json")) == before
-    narrow = before.updated({**PRONK_TUNED, "optimizer": {**PRONK_TUNED["optimizer"], "noise_exponent": -1.0}})
-    assert pronk.updated(narrow.model_dump(mode="json")) == narrow != pronk  # and one saved on beta -1
+    for earlier in ({"noise_exponent": -1.0, "min_elites": 1}, {"min_elites": 1}):  # and those on 30 knots, at -1, -0.5
+        saved = before.updated({**PRONK_TUNED, "knots": 30, "optimizer": {**PRONK_TUNED["optimizer"], **earlier}})
+        assert pronk.updated(saved.model_dump(mode="json")) == saved != pronk
+        older = saved.model_dump(mode="json")
+        del older["optimizer"]["min_elites"]  # saved before the setting existed: it ran with no floor
+        assert pronk.updated(older) == saved
+    assert pronk.updated(pronk.model_dump(mode="json")) == pronk  # today's saved config: the floor of 26
+    assert pronk.updated({"optimizer": {"name": "mcem", "samples": 128}}).optimizer.min_elites == 26  # a change
     # the preset sets the settings classes' defaults (Table I) at exactly the fields the tasks tune, but
-    # mcem's own momentum, which the switch to cem drops
+    # the pronk's momentum, which the switch to cem drops
     table_i = dict(_flatten(SolveConfig(task="pronk").model_dump(mode="json")))
     preset = dict(_flatten(PRESETS["paper"]))
     assert preset == {path: table_i[path] for path in preset}
-    tuned = {path for changes in (TUNED, PRONK_TUNED) for path, _ in _flatten(changes)}
+    tuned = {path for changes in (TUNED, TROT_BOUND_TUNED, PRONK_TUNED) for path, _ in _flatten(changes)}
     assert set(preset) == tuned - {"optimizer.momentum"}
     gap = zoco.get_task("gap").default_config()  # the gap's own changes stay under the preset
-    assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent) == (None, "euler", -1.0)
+    assert (gap.preset, gap.model.integrator, gap.optimizer.noise_exponent, gap.optimizer.min_elites) == (
+        None, "euler", -1.0, 1)
     paper_gap = gap.updated({"preset": "paper"})
     assert (paper_gap.model.integrator, paper_gap.optimizer.noise_exponent, paper_gap.optimizer.iterations,
             paper_gap.cost.position, paper_gap.refine.free_knots) == ("implicitfast", 0.0, 1000, 20.0, 6)
@@ -178,7 +186,8 @@ def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_
     paper = "dt=0.01 integrator=implicitfast noise_exponent=0.0"
     for run, said in ((first, paper), (again, paper), (tuned, "dt=0.005 integrator=euler noise_exponent=-0.5")):
         assert f"robot=go2 {said} backend=" in run.output.splitlines()[0]
-    assert [run.output.split()[1] for run in (first, again, tuned)] == ["cem", "cem", "mcem"]
+    assert [run.output.split()[1:5] for run in (first, again, tuned)] == [
+        ["cem", "N=8", "K=2", "elites=1"]] * 2 + [["mcem", "N=8", "K=2", "elites=2"]]  # the pronk's floor: 2 of 8
 
 
 def test_the_paper_preset_goes_before_an_optimizer_named_with_it_on_the_command_line_in_a_file_or_a_spec(

@@ -290,15 +290,26 @@ def test_the_narrow_pronk_euler_example_config_is_pronk_euler_with_init_std_0_2(
     assert narrow.model_dump(exclude=differ) == euler.model_dump(exclude=differ)
 
 
-def test_the_half_blue_pronk_example_config_is_the_narrow_one_with_beta_minus_0_5_and_the_pronks_default(
-        solve_example):
+def test_the_half_blue_pronk_example_config_is_the_narrow_one_with_beta_minus_0_5(solve_example):
     """examples/configs/pronk_half_blue.yaml: pronk_euler_narrow.yaml with the knots' noise at
-    -0.5 instead of -1, and the pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
-    half_blue = solve_example("pronk_half_blue.yaml", "pronk")
+    -0.5 instead of -1; the pronk's default in a later session of 2026-12-24."""
+    half_blue = solve_example("pronk_half_blue.yaml", "pronk").config
     narrow = solve_example("pronk_euler_narrow.yaml", "pronk").config
-    assert (half_blue.config.optimizer.noise_exponent, narrow.optimizer.noise_exponent) == (-0.5, -1.0)
+    assert (half_blue.optimizer.noise_exponent, narrow.optimizer.noise_exponent) == (-0.5, -1.0)
     differ = {"plan_file": True, "optimizer": {"noise_exponent"}}
-    assert half_blue.config.model_dump(exclude=differ) == narrow.model_dump(exclude=differ)
+    assert half_blue.model_dump(exclude=differ) == narrow.model_dump(exclude=differ)
+
+
+def test_the_25_knot_pronk_example_config_is_the_half_blue_one_with_25_knots_and_26_elites_and_the_default(
+        solve_example):
+    """examples/configs/pronk_25_knots.yaml: pronk_half_blue.yaml with 25 knots and at least 26
+    elites, and the pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
+    knots_25 = solve_example("pronk_25_knots.yaml", "pronk")
+    half_blue = solve_example("pronk_half_blue.yaml", "pronk").config
+    assert (knots_25.config.knots, knots_25.config.optimizer.min_elites) == (25, 26)
+    assert (half_blue.knots, half_blue.optimizer.min_elites) == (30, 1)
+    differ = {"plan_file": True, "knots": True, "optimizer": {"min_elites"}}
+    assert knots_25.config.model_dump(exclude=differ) == half_blue.model_dump(exclude=differ)
     default = solve_example(None, "pronk")
-    assert default.config.model_dump(exclude={"plan_file"}) == half_blue.config.model_dump(exclude={"plan_file"})
-    np.testing.assert_array_equal(default.traj["qpos"], half_blue.traj["qpos"])
+    assert default.config.model_dump(exclude={"plan_file"}) == knots_25.config.model_dump(exclude={"plan_file"})
+    np.testing.assert_array_equal(default.traj["qpos"], knots_25.traj["qpos"])

@@ -220,7 +220,8 @@ def test_zoco_solve_gap_runs_end_to_end(tmp_path, implicit):
     result = runner.invoke(app, args + (["--contact-implicit"] if implicit else []))
     assert result.exit_code == 0, result.output
     header = " ".join(result.output.split())  # the console wraps long lines
-    assert "N=16 K=2, then refining the last 6 knots, N=8 K=2, init std 0.15, rest_on_arrival True seed=0" in header
+    assert ("N=16 K=2 elites=1, then refining the last 6 knots, N=8 K=2, init std 0.15, rest_on_arrival True "
+            "seed=0") in header
     tmp_path = tmp_path / "out"
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert [(p["samples"], p["iterations"]) for p in metrics["phases"]] == [(16, 2), (8, 2)]

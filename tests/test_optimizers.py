@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 import zoco
 from zoco.cli import app
 from zoco.optimizers.cem import CEM, CEMConfig
-from zoco.optimizers.gaussian import Gaussian, draw
+from zoco.optimizers.gaussian import Gaussian, draw, elite_count
 from zoco.optimizers.mcem import MomentumCEM, MomentumCEMConfig, elite_weights
 from zoco.optimizers.mppi import MPPI, MPPIConfig, adaptive_temperature, effective_share, path_integral_weights
 from zoco.outputs.dataset_reader import Dataset
@@ -47,6 +47,34 @@ def test_kept_elites_compete_again_with_their_known_costs():
 def test_without_kept_elites_cem_keeps_nothing():
     cem = CEM(CEMConfig(samples=4, elite_fraction=0.5))
     assert cem.update(Gaussian(np.zeros(1), np.ones(1)), SAMPLES, COSTS).kept is None
+
+
+# ---- the floor on the elite count ---------------------------------------------------------------
+
+@pytest.mark.parametrize("samples, min_elites, count", [(128, 26, 26), (256, 26, 26), (512, 26, 26), (1024, 26, 52),
+                                                       (100, 1, 5), (100, 2, 5), (100, 26, 20), (8, 26, 2), (2, 26, 1)])
+def test_min_elites_raises_the_elite_count_as_far_as_a_fifth_of_the_samples(samples, min_elites, count):
+    assert elite_count(samples, 0.05, min_elites) == count
+
+
+def test_min_elites_takes_the_lowest_costs_into_the_elite_set():
+    samples = np.array([[0.4], [-0.9], [0.8], [0.1], [0.0], [0.6], [0.3], [0.5], [0.2], [0.7]])
+    costs = np.array([1.0, 5.0, 2.0, np.inf, 4.0, 9.0, 8.0, 7.0, 6.0, 3.0])
+    settings = {"samples": 10, "elite_fraction": 0.1, "beta_mean": 1.0, "beta_cov": 1.0, "min_std": 0.0}
+    one = CEM(CEMConfig(**settings)).update(Gaussian(np.zeros(1), np.ones(1)), samples, costs)
+    assert one.mean[0] == pytest.approx(0.4) and one.var[0] == pytest.approx(0.0)
+    two = CEM(CEMConfig(min_elites=2, **settings)).update(Gaussian(np.zeros(1), np.ones(1)), samples, costs)
+    assert two.mean[0] == pytest.approx(0.6) and two.var[0] == pytest.approx(0.04)  # costs 1 and 2
+    mcem = MomentumCEM(MomentumCEMConfig(min_elites=3, momentum=0.5, cov_momentum=0.5, **{
+        k: v for k, v in settings.items() if not k.startswith("beta")}))
+    three = mcem.update(Gaussian(np.zeros(1), np.ones(1)), samples, costs)  # a fifth of 10: 2, not 3
+    assert three.mean[0] == pytest.approx(0.6)
+
+
+def test_min_elites_below_one_is_refused():
+    with pytest.raises(zoco.ConfigError, match=r"config: optimizer.min_elites: Input should be greater than or "
+                                                r"equal to 1"):
+        zoco.get_task("trot").default_config().updated({"optimizer": {"min_elites": 0}})
 
 
 # ---- momentum CEM -------------------------------------------------------------------------------
@@ -284,7 +312,8 @@ def test_every_optimizer_solves_refines_warm_starts_and_reruns_bit_for_bit(name,
     first = runner.invoke(app, ["solve", "trot", "--optimizer", name, "-c", str(config), *small,
                                 "-o", str(tmp_path / "a")])
     assert first.exit_code == 0, first.output
-    assert f"trot: {name} N=8 K=2, then refining the last 2 knots, N=4 K=2" in first.output
+    elites = {"cem": " elites=2", "mcem": " elites=1"}.get(name, "")  # the trot's floor of 16: a fifth of 8
+    assert f"trot: {name} N=8 K=2{elites}, then refining the last 2 knots, N=4 K=2" in first.output
     metrics = load_result(tmp_path / "a").metrics
     assert metrics["optimizer"] == name and [p["samples"] for p in metrics["phases"]] == [8, 4]
     again = runner.invoke(app, ["solve", "trot", "-c", str(tmp_path / "a" / "config.yaml"), "--quiet",

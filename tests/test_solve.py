@@ -252,7 +252,7 @@ def test_refine_is_the_search_then_a_warm_started_solve_of_its_last_knots(trot_r
     both = runner.invoke(app, ["solve", "trot", "-c", str(config), "-n", "64", "-k", "3", "--seed", "7",
                                "--threads", "1", "--quiet", "-o", str(tmp_path / "both")])
     assert both.exit_code == 0, both.output
-    assert "N=64 K=3, then refining the last 3 knots, N=16 K=3, init std 0.05 seed=7" in both.output
+    assert "N=64 K=3 elites=13, then refining the last 3 knots, N=16 K=3, init std 0.05 seed=7" in both.output
     config.write_text("optimizer: {frozen_knots: 17, init_std: 0.05}\n")
     tail = runner.invoke(app, ["solve", "trot", "--warm-start", str(trot_run), "-c", str(config), "-n", "16", "-k",
                                "3", "--seed", "7", "--threads", "1", "--quiet", "-o", str(tmp_path / "tail")])

@@ -1,8 +1,8 @@
-# The pronk's default earlier on 2026-12-24 (since then pronk_half_blue.yaml: the same with
-# noise_exponent -0.5), named in full so that the file keeps its meaning as the default moved:
-# pronk_euler.yaml's setting with a narrower first search (init_std 0.2 instead of 0.3), a 5 ms step
-# (400 steps, the gaits' 2 s), 30 knots, momentum CEM, blue noise over the knots under MuJoCo's Euler
-# integrator.
+# The pronk's default earlier on 2026-12-24 (then pronk_half_blue.yaml: the same with
+# noise_exponent -0.5; now that with a floor of 26 elites), named in full so that the file keeps its
+# meaning as the default moved: pronk_euler.yaml's setting with a narrower first search (init_std
+# 0.2 instead of 0.3), a 5 ms step (400 steps, the gaits' 2 s), 30 knots, momentum CEM, blue noise
+# over the knots under MuJoCo's Euler integrator.
 #   zoco solve pronk -c examples/configs/pronk_euler_narrow.yaml
 # Each rollout simulates twice the steps of a 10 ms one.
 # Measured (docs/optimizers.md, seeds 3 / 4 / 5): at the paper's budget the pronk's mean contact error
@@ -20,3 +20,4 @@ optimizer:
   init_std: 0.2
   momentum: 0.6
   noise_exponent: -1
+  min_elites: 1

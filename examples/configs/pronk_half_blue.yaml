@@ -1,9 +1,10 @@
-# The pronk's default since a later session of 2026-12-24 (zoco.tasks.gaits.PRONK_TUNED), named in
-# full so that the file keeps its meaning if the default moves: pronk_euler_narrow.yaml (the default
-# it replaced) with the knots' noise half as blue (noise_exponent -0.5 instead of -1): a 5 ms step
-# (400 steps, the gaits' 2 s), 30 knots, momentum CEM from a spread of 0.2, under MuJoCo's Euler
-# integrator.
-#   zoco solve pronk -c examples/configs/pronk_half_blue.yaml    # = zoco solve pronk
+# The pronk's default in a later session of 2026-12-24, named in full so that the file keeps its
+# meaning as the default moved: pronk_euler_narrow.yaml (the default it replaced) with the knots'
+# noise half as blue (noise_exponent -0.5 instead of -1): a 5 ms step (400 steps, the gaits' 2 s),
+# 30 knots, momentum CEM from a spread of 0.2, under MuJoCo's Euler integrator. Today's default
+# (zoco.tasks.gaits.PRONK_TUNED) adds a floor of 26 elites: the same trajectories from N 501 (the
+# numbers below at 51.2k and the paper's budget), others below.
+#   zoco solve pronk -c examples/configs/pronk_half_blue.yaml
 # Each rollout simulates twice the steps of a 10 ms one.
 # Measured on the Go2 (docs/optimizers.md, seeds 3 / 4 / 5): the pronk's mean contact error at the
 # paper's budget 0.0081 / 0.0094 / 0.0131 (pronk_euler_narrow.yaml 0.0112 / 0.0112 / 0.0106), at
@@ -21,3 +22,4 @@ optimizer:
   init_std: 0.2
   momentum: 0.6
   noise_exponent: -0.5
+  min_elites: 1

@@ -37,20 +37,22 @@ DEFAULT_ROBOT = "go2"
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"horizon": 200, "knots": 20, "model": {"timestep": 0.01, "integrator": "implicitfast"},
-              "optimizer": {"name": "cem", "init_std": 0.15, "noise_exponent": 0.0}},
+              "optimizer": {"name": "cem", "init_std": 0.15, "noise_exponent": 0.0, "min_elites": 1}},
 }
 """Named config changes (``preset:``, ``--preset``), applied before a config's other changes. ``paper``:
 the paper's Table I (the settings classes' defaults) at every setting where a built-in task's defaults
-leave it (`zoco.tasks.base.TUNED`, the pronk's `zoco.tasks.gaits.PRONK_TUNED`): white noise, MuJoCo's
-implicitfast integrator, and the pronk's 10 ms step, 200 steps, 20 knots and CEM at spread 0.15. Other
-tasks' defaults hold these values already, so there it changes nothing."""
+leave it (`zoco.tasks.base.TUNED`, `zoco.tasks.gaits.TROT_BOUND_TUNED` and `PRONK_TUNED`): white noise,
+MuJoCo's implicitfast integrator, no floor on the elites, and the pronk's 10 ms step, 200 steps, 20 knots
+and CEM at spread 0.15. Other tasks' defaults hold these values already, so there it changes nothing."""
 LEGACY_PRESET = "paper"
 """The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
 0.1 had the paper's settings only; and of a result's config.yaml saved before presets (`SAVED_FIELDS`)."""
 SAVED_FIELDS = ("task", "robot", "horizon", "knots", "seed", "optimizer", "cost", "model")
 """Fields that every saved config.yaml names since zoco 0.2. One that names them all but not ``preset``
 was saved before presets existed (2026-12-23), when every task's defaults were the paper's: it reads
-with `LEGACY_PRESET`, so that it reruns as it ran (a field it names still wins)."""
+with `LEGACY_PRESET`, so that it reruns as it ran (a field it names still wins). Its ``optimizer:``
+section names every setting its optimizer had: one added since (e.g. ``min_elites``) reads at the
+setting's own default, the behaviour before it, not at a task's (the pronk's 26)."""
 
 
 class CostConfig(Strict):
@@ -224,8 +226,14 @@ class SolveConfig(Strict):
                 raise ConfigError(f"config: {err}") from None
         new = changes.get("optimizer")
         if isinstance(new, dict) and "name" in new:
-            data["optimizer"] = switched_optimizer(data["optimizer"], new["name"])
+            saved = is_saved_config(changes)  # its optimizer section is whole: settings added since take their defaults
+            data["optimizer"] = {"name": new["name"]} if saved else switched_optimizer(data["optimizer"], new["name"])
         return validate(_deep_merge(data, changes), "config")
+
+
+def is_saved_config(changes: dict[str, Any]) -> bool:
+    """Whether config mapping `changes` is a result's config.yaml: it names each of `SAVED_FIELDS`."""
+    return all(field in changes for field in SAVED_FIELDS)
 
 
 def reads_with_legacy_preset(changes: dict[str, Any]) -> bool:
@@ -233,7 +241,7 @@ def reads_with_legacy_preset(changes: dict[str, Any]) -> bool:
     or a result's config.yaml saved before presets existed (`SAVED_FIELDS`, no ``preset`` key)."""
     if changes.get("preset") is not None:
         return False
-    return "cem" in changes or ("preset" not in changes and all(field in changes for field in SAVED_FIELDS))
+    return "cem" in changes or ("preset" not in changes and is_saved_config(changes))
 
 
 def with_preset(data: dict[str, Any], preset: Any) -> dict[str, Any]:

@@ -15,11 +15,12 @@ from zoco.optimizers.cem import CEMConfig
 from zoco.robots.registry import get_robot
 from zoco.settings import ModelConfig
 
-_CEM_SINCE_0_1 = {"anneal_color", "keep_elites", "noise_exponent"}
+_CEM_SINCE_0_1 = {"anneal_color", "keep_elites", "min_elites", "noise_exponent"}
 """CEM settings zoco 0.1 did not have: hashed only when they differ from their defaults."""
 _MODEL_SINCE_0_2 = {"contact_dampratio"}
 """Model settings zoco 0.2 did not have: hashed likewise, so that 0.2's datasets resume too."""
-_OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction", "parents"}, "mcem": {"anneal_color", "noise_exponent"},
+_OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction", "parents"},
+                        "mcem": {"anneal_color", "min_elites", "noise_exponent"},
                         "mppi": {"anneal_color", "noise_exponent"}}
 """Other optimizers' settings zoco 0.2 did not have, by optimizer: hashed likewise."""
 

@@ -104,11 +104,15 @@ def solve(
 
 
 def _settings_line(config: SolveConfig) -> str:
-    """What a solve runs: optimizer and budget, second phase, seed, robot, timestep, integrator and noise."""
+    """What a solve runs: optimizer and budget (and the CEMs' elite count), second phase, seed, robot,
+    timestep, integrator and noise."""
+    from zoco.optimizers.gaussian import elite_count
+
     o = config.optimizer
+    elites = f" elites={elite_count(o.samples, o.elite_fraction, o.min_elites)}" if hasattr(o, "min_elites") else ""
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
-    return (f"{o.name} N={o.samples} K={o.iterations}{then} seed={config.seed} robot={escape(config.robot)} "
+    return (f"{o.name} N={o.samples} K={o.iterations}{elites}{then} seed={config.seed} robot={escape(config.robot)} "
             f"dt={config.model.timestep:g} integrator={config.model.integrator}{noise}")
 
 

@@ -6,7 +6,8 @@ One iteration:
    ``include_mean``, sample 0 is clip(mu) itself, so the current mean is always evaluated;
    with ``noise_exponent`` beta != 0, eps is colored along each actuator's knots, 1/f^beta);
 2. the elite set E is the ceil(rho N) samples of lowest finite cost (infinite costs, e.g.
-   diverged rollouts, never enter it);
+   diverged rollouts, never enter it); with ``min_elites`` (not in the paper) at least that many,
+   as far as a fifth of N;
 3. with m_E and v_E the elite set's per-coordinate mean and (biased) variance, the momentum
    update is
 

@@ -53,8 +53,17 @@ def draw(state: Gaussian, rng: np.random.Generator, out: np.ndarray, include_mea
     return np.clip(out, -1.0, 1.0, out=out)
 
 
-def elite_count(samples: int, elite_fraction: float) -> int:
-    return max(1, math.ceil(elite_fraction * samples))
+MIN_ELITES_SHARE = 0.2
+"""The most of N that ``min_elites`` raises the elite set to: with N no larger than the floor, the
+elites would be every sample and CEM would not select at all. A fifth is the best share measured on
+the pronk at N 128 (26 elites; 52 there was worse, docs/optimizers.md)."""
+
+
+def elite_count(samples: int, elite_fraction: float, min_elites: int = 1) -> int:
+    """ceil(`elite_fraction` N), raised to `min_elites` but by that floor to no more than
+    ceil(`MIN_ELITES_SHARE` N); at least 1."""
+    floor = min(min_elites, math.ceil(MIN_ELITES_SHARE * samples))
+    return max(1, floor, math.ceil(elite_fraction * samples))
 
 
 def with_kept(state: Gaussian, samples: np.ndarray, costs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,8 +128,8 @@ class GaussianOptimizer(Optimizer):
     def elites(self, state: Gaussian, samples: np.ndarray,
                costs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The samples and costs with the elites `state` kept appended, and the indices of the elite
-        set (ceil(elite_fraction N) lowest finite costs) in them, lowest first; empty if none is finite."""
-        count = elite_count(len(costs), self.settings.elite_fraction)
+        set (`elite_count`'s number of lowest finite costs) in them, lowest first; empty if none is finite."""
+        count = elite_count(len(costs), self.settings.elite_fraction, self.settings.min_elites)
         samples, costs = with_kept(state, samples, costs)
         return samples, costs, lowest(costs, count)
 
@@ -136,6 +145,8 @@ class EliteConfig(GaussianConfig):
     """The settings of an optimizer that refits a Gaussian to its elite set (`EliteOptimizer`)."""
 
     elite_fraction: float = Field(0.05, gt=0, le=1, description="rho, the share of samples in the elite set")
+    min_elites: int = Field(1, ge=1, description="floor on the elite set's size, ceil(rho N) otherwise; the floor "
+                            "takes at most a fifth of N (1: none, the paper)")
     min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
     keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
                                "iteration with its known cost (iCEM's memory; 0: none, the paper)")

@@ -4,8 +4,9 @@ variant; not the paper's Table I, which is `cem`).
 One iteration, on a diagonal Gaussian (mu, sigma^2):
 
 1. draw N samples as `cem` does (sample 0 the mean with ``include_mean``);
-2. the elite set E: the ceil(rho N) samples of lowest finite cost, plus the elites kept from the
-   last iteration with ``keep_elites`` (their known costs; rollouts are deterministic);
+2. the elite set E: the ceil(rho N) samples of lowest finite cost (at least ``min_elites``, as far
+   as a fifth of N), plus the elites kept from the last iteration with ``keep_elites`` (their
+   known costs; rollouts are deterministic);
 3. elite weights w_e = exp(-c~_e / tau) / sum, with c~_e = (c_e - c_min) / (c_max - c_min) the
    elite costs scaled to [0, 1] (tau = ``temperature``; none: equal weights, as in `cem`);
 4. with m_E, v_E the weighted mean and variance of the elites and kappa = gamma / (1 - gamma)

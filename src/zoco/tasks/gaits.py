@@ -18,7 +18,7 @@ from zoco.tasks.base import TUNED, Task
 @dataclass(frozen=True)
 class GaitTask(Task):
     """A gait preset of `zoco.gaits.GAITS` (named as the task) on the flat scene, at the paper's
-    budget (N 1024, K 200) and `v_des`; `tuned`: changes from the paper's Table I (`TUNED`,
+    budget (N 1024, K 200) and `v_des`; `tuned`: changes from the paper's Table I (`TROT_BOUND_TUNED`,
     `PRONK_TUNED`), which ``preset: paper`` undoes."""
 
     name: str
@@ -48,20 +48,29 @@ class GaitTask(Task):
 
 
 PRONK_TUNED: dict[str, Any] = {
-    "horizon": 400, "knots": 30, "model": {**TUNED["model"], "timestep": 0.005},
-    "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6, "noise_exponent": -0.5}}
-"""The pronk's defaults since 2026-12-24: Euler on a 5 ms step (the same 2 s in 400 steps, each
-rollout twice the simulation), 30 knots, and momentum CEM (gamma 0.6) from a spread of 0.2, under
-noise half as blue as the other gaits' (beta -0.5). On the Go2, seeds 3-5, ahead of Table I at each
-budget measured, 12.8k-204.8k rollouts, and within the paper's 0.02 from 51.2k
-(docs/optimizers.md); behind the default it replaced on Barkour v0 (docs/robots.md).
-``examples/configs/pronk_half_blue.yaml`` names the same settings;
-``pronk_euler_narrow.yaml`` (beta -1) is the default it replaced, earlier on 2026-12-24."""
+    "horizon": 400, "knots": 25, "model": {**TUNED["model"], "timestep": 0.005},
+    "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6, "noise_exponent": -0.5,
+                  "min_elites": 26}}
+"""The pronk's defaults since the last session of 2026-12-24: Euler on a 5 ms step (the same 2 s in
+400 steps, each rollout twice the simulation), 25 knots, and momentum CEM (gamma 0.6) from a spread
+of 0.2, under noise half as blue as the other gaits' (beta -0.5), with at least 26 elites (26 from
+N 126 to 520, 5 % of N above, a fifth below). On the Go2, seeds 3-5, ahead of Table I at each
+budget measured, 12.8k-204.8k rollouts, and within the paper's 0.02 at 25.6k and at its budget
+(docs/optimizers.md). ``examples/configs/pronk_25_knots.yaml`` names the same settings;
+``pronk_half_blue.yaml`` (30 knots, no floor) and ``pronk_euler_narrow.yaml`` (that at beta -1)
+are the defaults before, earlier on 2026-12-24."""
+
+TROT_BOUND_TUNED: dict[str, Any] = {**TUNED, "optimizer": {**TUNED["optimizer"], "min_elites": 16}}
+"""The trot's and the bound's defaults: `TUNED` with at least 16 elites (since the last session of
+2026-12-24; 16 from N 76 to 320, 5 % of N above, a fifth below). From N 301 that is 5 % of N
+already: their results at 51.2k and the paper's budget are `TUNED`'s bit for bit. On the Go2, seeds
+3-5, 12.8k and 25.6k rollouts: ahead of `TUNED` on the seeds' mean on each gait at both
+(docs/optimizers.md)."""
 
 GAIT_TASKS = (
-    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=TUNED),
+    GaitTask("trot", "flat ground, diagonal pairs alternate, v_des = 0.5 m/s", tuned=TROT_BOUND_TUNED),
     GaitTask("pronk", "flat ground, all feet together, v_des = 0.5 m/s, 5 ms steps", tuned=PRONK_TUNED),
-    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s", tuned=TUNED),
+    GaitTask("bound", "flat ground, front pair then rear pair, v_des = 0.5 m/s", tuned=TROT_BOUND_TUNED),
     GaitTask("walk", "flat ground, two feet alternate with double support, v_des = 0.5 m/s (a biped)"),
     GaitTask("hop", "flat ground, two feet together, in place (a biped)", v_des=(0.0, 0.0, 0.0)),
 )
