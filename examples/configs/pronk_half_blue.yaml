@@ -1,9 +1,8 @@
 # The pronk's default in a later session of 2026-12-24, named in full so that the file keeps its
 # meaning as the default moved: pronk_euler_narrow.yaml (the default it replaced) with the knots'
 # noise half as blue (noise_exponent -0.5 instead of -1): a 5 ms step (400 steps, the gaits' 2 s),
-# 30 knots, momentum CEM from a spread of 0.2, under MuJoCo's Euler integrator. Today's default
-# (zoco.tasks.gaits.PRONK_TUNED) adds a floor of 26 elites: the same trajectories from N 501 (the
-# numbers below at 51.2k and the paper's budget), others below.
+# 30 knots, momentum CEM from a spread of 0.2, under MuJoCo's Euler integrator, no floor on the
+# elites. The default since (pronk_25_knots.yaml) runs 25 knots and at least 26 elites.
 #   zoco solve pronk -c examples/configs/pronk_half_blue.yaml
 # Each rollout simulates twice the steps of a 10 ms one.
 # Measured on the Go2 (docs/optimizers.md, seeds 3 / 4 / 5): the pronk's mean contact error at the
