@@ -106,10 +106,8 @@ def solve(
 def _settings_line(config: SolveConfig) -> str:
     """What a solve runs: optimizer and budget (and the CEMs' elite count), second phase, seed, robot,
     timestep, integrator and noise."""
-    from zoco.optimizers.gaussian import elite_count
-
     o = config.optimizer
-    elites = f" elites={elite_count(o.samples, o.elite_fraction, o.min_elites)}" if hasattr(o, "min_elites") else ""
+    elites = f" elites={o.elite_count(o.samples)}" if hasattr(o, "elite_count") else ""  # the CEMs'
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
     return (f"{o.name} N={o.samples} K={o.iterations}{elites}{then} seed={config.seed} robot={escape(config.robot)} "

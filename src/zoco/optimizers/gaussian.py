@@ -128,8 +128,8 @@ class GaussianOptimizer(Optimizer):
     def elites(self, state: Gaussian, samples: np.ndarray,
                costs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The samples and costs with the elites `state` kept appended, and the indices of the elite
-        set (`elite_count`'s number of lowest finite costs) in them, lowest first; empty if none is finite."""
-        count = elite_count(len(costs), self.settings.elite_fraction, self.settings.min_elites)
+        set (`EliteConfig.elite_count` lowest finite costs) in them, lowest first; empty if none is finite."""
+        count = self.settings.elite_count(len(costs))
         samples, costs = with_kept(state, samples, costs)
         return samples, costs, lowest(costs, count)
 
@@ -150,6 +150,10 @@ class EliteConfig(GaussianConfig):
     min_std: float = Field(0.01, ge=0, description="floor on the std of the normalized knots")
     keep_elites: float = Field(0.0, ge=0, le=1, description="share of the elite set that competes again in the next "
                                "iteration with its known cost (iCEM's memory; 0: none, the paper)")
+
+    def elite_count(self, samples: int) -> int:
+        """The elite set's size among `samples` new samples (`elite_count`, the module function)."""
+        return elite_count(samples, self.elite_fraction, self.min_elites)
 
 
 class EliteOptimizer(GaussianOptimizer):
