@@ -313,3 +313,13 @@ def test_the_25_knot_pronk_example_config_is_the_half_blue_one_with_25_knots_and
     default = solve_example(None, "pronk")
     assert default.config.model_dump(exclude={"plan_file"}) == knots_25.config.model_dump(exclude={"plan_file"})
     np.testing.assert_array_equal(default.traj["qpos"], knots_25.traj["qpos"])
+
+
+def test_the_momentum_065_pronk_example_config_is_the_default_at_momentum_0_65(solve_example):
+    """examples/configs/pronk_momentum_065.yaml: the pronk's default (pronk_25_knots.yaml) with
+    momentum 0.65 instead of 0.6, as docs/optimizers.md runs it at 51.2k."""
+    steeper = solve_example("pronk_momentum_065.yaml", "pronk").config
+    default = solve_example(None, "pronk").config
+    assert (steeper.optimizer.momentum, default.optimizer.momentum) == (0.65, 0.6)
+    differ = {"plan_file": True, "optimizer": {"momentum"}}
+    assert steeper.model_dump(exclude=differ) == default.model_dump(exclude=differ)
