@@ -54,6 +54,10 @@ with `LEGACY_PRESET`, so that it reruns as it ran (a field it names still wins).
 section names every setting its optimizer had: one added since (e.g. ``min_elites``) reads at the
 setting's own default, the behaviour before it, not at a task's (the pronk's 26)."""
 
+ADDED_SINCE_SAVED_FIELDS: dict[str, Any] = {"mirror": False}
+"""Top-level fields added since `SAVED_FIELDS`, at the value a saved config.yaml without one ran with
+(a task's default may differ: it reruns as it ran)."""
+
 
 class CostConfig(Strict):
     """Weights of the paper's Table II (see `zoco.cost` for the exact terms)."""
@@ -144,6 +148,9 @@ class SolveConfig(Strict):
     warm_start: Optional[str] = Field(None, description="result directory (or its trajectory.npz) whose best "
                                       "knots are the optimizer's initial mean; None: the stance's servo targets")
     scene_params: dict[str, float] = Field(default_factory=dict)
+    mirror: bool = Field(False, description="search left-right mirrored controls only: each actuator's knots are "
+                         "its mirror twin's (zoco.symmetry; for plans whose feet move in mirrored pairs, e.g. pronk, "
+                         "bound; not in the paper)")
     optimizer: SerializeAsAny[OptimizerConfig] = Field(default_factory=lambda: get_optimizer(DEFAULT_OPTIMIZER)
                                                        .config_class(), description="the optimizer and its settings")
     refine: RefineConfig = Field(default_factory=RefineConfig)
@@ -219,6 +226,8 @@ class SolveConfig(Strict):
         data = self.model_dump(mode="json")
         if reads_with_legacy_preset(changes):
             changes = {**changes, "preset": LEGACY_PRESET}
+        if is_saved_config(changes):
+            changes = {**ADDED_SINCE_SAVED_FIELDS, **changes}  # saved before a field existed: it ran without it
         if changes.get("preset") is not None:
             try:
                 data = with_preset(data, changes["preset"])

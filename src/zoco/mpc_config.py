@@ -18,8 +18,9 @@ from zoco.tasks.registry import get_task
 
 GAIT_DURATION = 6.0
 """Seconds a gait task runs when the config names no duration."""
-PLANNER = {"optimizer": {"samples": 256, "iterations": 4}, "refine": {"free_knots": 0}}
-"""What a planner changes in a task's default config before the user's changes: a small budget per plan."""
+PLANNER = {"optimizer": {"samples": 256, "iterations": 4}, "refine": {"free_knots": 0}, "mirror": False}
+"""What a planner changes in a task's (or a tracked result's) config before the user's changes: a small
+budget per plan, and unmirrored plans (`zoco.symmetry`), which a perturbed plant's lateral drift needs."""
 PLANNER_PRESET = {"preset": "paper"}
 """A task's planner (not a tracked result's) on Table I: the loop was measured so (docs/mpc.md); the gait
 tasks' blue noise under Euler was measured open loop only."""

@@ -22,6 +22,7 @@ from zoco.plan import ContactPlan
 from zoco.robots.registry import get_robot
 from zoco.scenes.compile import CompiledScene, build
 from zoco.spline import KnotControls
+from zoco.symmetry import Mirror, mirror_of
 from zoco.tasks.base import Task
 from zoco.tasks.registry import get_task
 
@@ -39,6 +40,8 @@ class Problem:
     controls: KnotControls
     initial_mean: np.ndarray | None = None
     """The optimizer's initial mean `(s, nu)` of normalized knots; None: the stance's servo targets."""
+    mirror: Mirror | None = None
+    """The actuators' mirror twins with ``mirror: true`` (every sample is mirrored); None: no symmetry."""
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -46,10 +49,12 @@ class Problem:
 
     def start_knots(self) -> np.ndarray:
         """The optimizer's initial mean `(s, nu)`: `initial_mean`, else the stance's servo targets
-        at every knot."""
+        at every knot; mirrored with `mirror`."""
         if self.initial_mean is not None:
-            return self.initial_mean.copy()
-        return np.broadcast_to(self.controls.normalize(self.stance.ctrl), (self.config.knots, self.model.nu)).copy()
+            mean = self.initial_mean.copy()
+        else:
+            mean = np.broadcast_to(self.controls.normalize(self.stance.ctrl), (self.config.knots, self.model.nu)).copy()
+        return mean if self.mirror is None else self.mirror.project(mean)
 
 
 def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
@@ -77,7 +82,8 @@ def build_problem(config: SolveConfig, visual: bool = False) -> Problem:
     initial_mean = None
     if config.warm_start is not None:
         initial_mean = warm_start_knots(config.warm_start, (config.knots, compiled.model.nu))
-    return Problem(config, task, compiled, stance, plan, reference, controls, initial_mean)
+    mirror = mirror_of(compiled.model, compiled.robot, plan) if config.mirror else None
+    return Problem(config, task, compiled, stance, plan, reference, controls, initial_mean, mirror)
 
 
 def tracking_reference(weights: CostConfig, config: SolveConfig, stance: stances.Stance,

@@ -158,6 +158,8 @@ def _phase(problem: Problem, backend: RolloutBackend, phase: int, best: Best, fi
             t0 = clock()
             optimizer.sample(state, rng, out=knots)
             knots[:, :settings.frozen_knots] = frozen  # whatever the optimizer drew there
+            if problem.mirror is not None:
+                problem.mirror.project(knots)
             t1 = clock()
             blocks.map(lambda b: problem.controls.to_ctrl(knots[b], out=ctrl[b]))
             t2 = clock()
