@@ -38,6 +38,10 @@ CASES = [
          {"c.yaml": "cost: {height: .nan}\n"}),
     Case("config inf v_des", [*SOLVE, "-c", "{tmp}/c.yaml"], "v_des.0: Input should be a finite number",
          {"c.yaml": "v_des: [.inf, 0, 0]\n"}),
+    Case("config mirror on the trot", [*SOLVE, "-c", "{tmp}/c.yaml"], "mirror: the contact plan is not left-right "
+         "symmetric: 'FL' is in contact at step 25 and its mirror twin 'FR' is not", {"c.yaml": "mirror: true\n"}),
+    Case("config mirror not a bool", [*SOLVE, "-c", "{tmp}/c.yaml"], "mirror: Input should be a valid boolean",
+         {"c.yaml": "mirror: sideways\n"}),
     Case("config inf init_std", [*SOLVE, "-c", "{tmp}/c.yaml"], "cem.init_std: Input should be a finite number",
          {"c.yaml": "cem: {init_std: .inf}\n"}),
     Case("config not a mapping", [*SOLVE, "-c", "{tmp}/c.yaml"], "expected a mapping of config fields",

@@ -203,10 +203,13 @@ def test_a_pronk_spec_naming_the_earlier_settings_resumes_the_ids_of_the_pronks_
         return parse_spec({"task": "pronk", "base": base, "grid": {"seed": [0]}}).jobs[0].job_id
 
     # recorded on the pronk's defaults of earlier on 2026-12-24, with an empty base: 30 knots, no floor on
-    # the elites, at noise_exponent -1, then -0.5
-    assert job_id({"knots": 30, "optimizer": {"noise_exponent": -1.0, "min_elites": 1}}) == "7bc368d4420be0a4"
-    assert job_id({"knots": 30, "optimizer": {"min_elites": 1}}) == "29f9b173f5cc8e36" != job_id({})
-    assert job_id({"knots": 25, "optimizer": {"noise_exponent": -0.5, "min_elites": 26}}) == job_id({})
+    # the elites, at noise_exponent -1, then -0.5; then 25 knots with a floor of 26, unmirrored
+    unmirrored = {"mirror": False}
+    first = {**unmirrored, "knots": 30, "optimizer": {"noise_exponent": -1.0, "min_elites": 1}}
+    assert job_id(first) == "7bc368d4420be0a4"
+    assert job_id({**unmirrored, "knots": 30, "optimizer": {"min_elites": 1}}) == "29f9b173f5cc8e36"
+    assert job_id(unmirrored) == "602819fe430fb1ff" != job_id({})
+    assert job_id({"knots": 25, "mirror": True, "optimizer": {"noise_exponent": -0.5, "min_elites": 26}}) == job_id({})
 
 
 def test_example_spec_is_a_handful_of_short_jobs():

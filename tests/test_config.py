@@ -182,9 +182,9 @@ def test_the_paper_preset_is_saved_and_its_run_reruns_from_the_saved_config(tmp_
                                 "-o", str(tmp_path / "c")])
     assert tuned.exit_code == 0, tuned.output
     assert (a["qpos"].shape, np.load(tmp_path / "c" / "trajectory.npz")["qpos"].shape) == ((201, 19), (401, 19))
-    # the header says which optimizer, physics and noise ran
-    paper = "dt=0.01 integrator=implicitfast noise_exponent=0.0"
-    for run, said in ((first, paper), (again, paper), (tuned, "dt=0.005 integrator=euler noise_exponent=-0.5")):
+    # the header says which optimizer, physics, noise and symmetry ran
+    paper, pronk = "dt=0.01 integrator=implicitfast noise_exponent=0.0", "dt=0.005 integrator=euler noise_exponent=-0.5"
+    for run, said in ((first, paper), (again, paper), (tuned, f"{pronk} mirrored")):
         assert f"robot=go2 {said} backend=" in run.output.splitlines()[0]
     assert [run.output.split()[1:5] for run in (first, again, tuned)] == [
         ["cem", "N=8", "K=2", "elites=1"]] * 2 + [["mcem", "N=8", "K=2", "elites=2"]]  # the pronk's floor: 2 of 8

@@ -300,26 +300,35 @@ def test_the_half_blue_pronk_example_config_is_the_narrow_one_with_beta_minus_0_
     assert half_blue.model_dump(exclude=differ) == narrow.model_dump(exclude=differ)
 
 
-def test_the_25_knot_pronk_example_config_is_the_half_blue_one_with_25_knots_and_26_elites_and_the_default(
-        solve_example):
+def test_the_25_knot_pronk_example_config_is_the_half_blue_one_with_25_knots_and_26_elites(solve_example):
     """examples/configs/pronk_25_knots.yaml: pronk_half_blue.yaml with 25 knots and at least 26
-    elites, and the pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
-    knots_25 = solve_example("pronk_25_knots.yaml", "pronk")
+    elites, the pronk's default before it mirrored."""
+    knots_25 = solve_example("pronk_25_knots.yaml", "pronk").config
     half_blue = solve_example("pronk_half_blue.yaml", "pronk").config
-    assert (knots_25.config.knots, knots_25.config.optimizer.min_elites) == (25, 26)
-    assert (half_blue.knots, half_blue.optimizer.min_elites) == (30, 1)
+    assert (knots_25.knots, knots_25.optimizer.min_elites, knots_25.mirror) == (25, 26, False)
+    assert (half_blue.knots, half_blue.optimizer.min_elites, half_blue.mirror) == (30, 1, False)
     differ = {"plan_file": True, "knots": True, "optimizer": {"min_elites"}}
-    assert knots_25.config.model_dump(exclude=differ) == half_blue.model_dump(exclude=differ)
+    assert knots_25.model_dump(exclude=differ) == half_blue.model_dump(exclude=differ)
+
+
+def test_the_mirrored_pronk_example_config_is_the_25_knot_one_mirrored_and_the_default(solve_example):
+    """examples/configs/pronk_mirrored.yaml: pronk_25_knots.yaml with mirrored controls, and the
+    pronk's defaults (`zoco.tasks.gaits.PRONK_TUNED`) bit for bit."""
+    mirrored = solve_example("pronk_mirrored.yaml", "pronk")
+    knots_25 = solve_example("pronk_25_knots.yaml", "pronk").config
+    assert mirrored.config.mirror and not knots_25.mirror
+    differ = {"plan_file": True, "mirror": True}
+    assert mirrored.config.model_dump(exclude=differ) == knots_25.model_dump(exclude=differ)
     default = solve_example(None, "pronk")
-    assert default.config.model_dump(exclude={"plan_file"}) == knots_25.config.model_dump(exclude={"plan_file"})
-    np.testing.assert_array_equal(default.traj["qpos"], knots_25.traj["qpos"])
+    assert default.config.model_dump(exclude={"plan_file"}) == mirrored.config.model_dump(exclude={"plan_file"})
+    np.testing.assert_array_equal(default.traj["qpos"], mirrored.traj["qpos"])
 
 
-def test_the_momentum_065_pronk_example_config_is_the_default_at_momentum_0_65(solve_example):
-    """examples/configs/pronk_momentum_065.yaml: the pronk's default (pronk_25_knots.yaml) with
-    momentum 0.65 instead of 0.6, as docs/optimizers.md runs it at 51.2k."""
+def test_the_momentum_065_pronk_example_config_is_the_25_knot_one_at_momentum_0_65(solve_example):
+    """examples/configs/pronk_momentum_065.yaml: the pronk's default before it mirrored
+    (pronk_25_knots.yaml) with momentum 0.65 instead of 0.6, as docs/optimizers.md runs it at 51.2k."""
     steeper = solve_example("pronk_momentum_065.yaml", "pronk").config
-    default = solve_example(None, "pronk").config
-    assert (steeper.optimizer.momentum, default.optimizer.momentum) == (0.65, 0.6)
+    knots_25 = solve_example("pronk_25_knots.yaml", "pronk").config
+    assert (steeper.optimizer.momentum, knots_25.optimizer.momentum) == (0.65, 0.6)
     differ = {"plan_file": True, "optimizer": {"momentum"}}
-    assert steeper.model_dump(exclude=differ) == default.model_dump(exclude=differ)
+    assert steeper.model_dump(exclude=differ) == knots_25.model_dump(exclude=differ)

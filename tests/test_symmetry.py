@@ -84,7 +84,26 @@ def test_a_robot_that_does_not_mirror_is_refused_with_the_actuator():
         mirror_of(model, layout, plan)
 
 
+def test_a_saved_config_without_mirror_reruns_unmirrored_on_the_mirrored_pronk_default():
+    default = get_task("pronk").default_config()
+    saved = default.model_dump(mode="json")
+    assert default.mirror and default.updated(saved).mirror
+    del saved["mirror"]  # a result's config.yaml from before the field
+    assert not default.updated(saved).mirror
+    assert default.updated({"knots": 30}).mirror  # a config naming some fields changes today's defaults
+
+
 def test_mirror_changes_a_batch_jobs_id_only_when_set():
-    config = get_task("pronk").default_config()
+    config = get_task("bound").default_config()
     assert job_id(config.updated({"mirror": False}), None) == job_id(config, None)
     assert job_id(config.updated({"mirror": True}), None) != job_id(config, None)
+
+
+def test_the_mirror_example_config_is_the_tasks_default_mirrored(solve_example):
+    mirrored = solve_example("mirror.yaml", "bound")
+    default = get_task("bound").default_config()
+    assert mirrored.config.mirror and not default.mirror
+    run = {"mirror": True, "plan_file": True, "threads": True, "optimizer": {"samples", "iterations"}}  # N 4, K 1
+    assert mirrored.config.model_dump(exclude=run) == default.model_dump(exclude=run)
+    knots = mirrored.traj["knots_normalized"]
+    assert (knots[:, 3:6] == knots[:, 0:3] * [-1, 1, 1]).all()

@@ -12,6 +12,7 @@
 # default on seeds 3 and 4 (0.0894 / 0.1569 / 0.0838 against 0.0862 / 0.1200 / 0.1075).
 horizon: 400
 knots: 30
+mirror: false        # the default since the seventh session of 2026-12-24 mirrors (pronk_mirrored.yaml)
 model:
   timestep: 0.005
   integrator: euler

@@ -13,6 +13,7 @@
 # behind it on each seed measured: 0.0300-0.0544 against 0.0231-0.0294 at 51.2k (docs/robots.md).
 horizon: 400
 knots: 30
+mirror: false        # the default since the seventh session of 2026-12-24 mirrors (pronk_mirrored.yaml)
 model:
   timestep: 0.005
   integrator: euler

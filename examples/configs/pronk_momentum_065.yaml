@@ -1,4 +1,4 @@
-# The pronk's default (pronk_25_knots.yaml) with momentum 0.65 instead of 0.6: a 5 ms step (400
+# The pronk's default before mirroring (pronk_25_knots.yaml) with momentum 0.65 instead of 0.6: a 5 ms step (400
 # steps, the gaits' 2 s), 25 knots, momentum CEM from a spread of 0.2 with at least 26 elites, noise
 # half as blue as the other gaits', under MuJoCo's Euler integrator. Not the default: on the Go2 it
 # meets the paper's 0.02 at a quarter of the budget on seeds 3-5 where the default misses seed 5,
@@ -12,6 +12,7 @@
 # 0.0187 / 0.0187 / 0.0194).
 horizon: 400
 knots: 25
+mirror: false        # the default since the seventh session of 2026-12-24 mirrors (pronk_mirrored.yaml)
 model:
   timestep: 0.005
   integrator: euler

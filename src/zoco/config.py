@@ -36,14 +36,15 @@ DEFAULT_ROBOT = "go2"
 """The robot of a config that names none: the Go2, zoco 0.1's only robot."""
 
 PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {"horizon": 200, "knots": 20, "model": {"timestep": 0.01, "integrator": "implicitfast"},
+    "paper": {"horizon": 200, "knots": 20, "mirror": False, "model": {"timestep": 0.01, "integrator": "implicitfast"},
               "optimizer": {"name": "cem", "init_std": 0.15, "noise_exponent": 0.0, "min_elites": 1}},
 }
 """Named config changes (``preset:``, ``--preset``), applied before a config's other changes. ``paper``:
 the paper's Table I (the settings classes' defaults) at every setting where a built-in task's defaults
 leave it (`zoco.tasks.base.TUNED`, `zoco.tasks.gaits.TROT_BOUND_TUNED` and `PRONK_TUNED`): white noise,
-MuJoCo's implicitfast integrator, no floor on the elites, and the pronk's 10 ms step, 200 steps, 20 knots
-and CEM at spread 0.15. Other tasks' defaults hold these values already, so there it changes nothing."""
+MuJoCo's implicitfast integrator, no floor on the elites, and the pronk's 10 ms step, 200 steps, 20
+knots, unmirrored controls and CEM at spread 0.15. Other tasks' defaults hold these values already, so
+there it changes nothing."""
 LEGACY_PRESET = "paper"
 """The preset of a zoco 0.1 config or batch spec (a ``cem:`` section, ``cem.*`` keys) that names none:
 0.1 had the paper's settings only; and of a result's config.yaml saved before presets (`SAVED_FIELDS`)."""

@@ -105,13 +105,14 @@ def solve(
 
 def _settings_line(config: SolveConfig) -> str:
     """What a solve runs: optimizer and budget (and the CEMs' elite count), second phase, seed, robot,
-    timestep, integrator and noise."""
+    timestep, integrator, noise and mirrored controls."""
     o = config.optimizer
     elites = f" elites={o.elite_count(o.samples)}" if hasattr(o, "elite_count") else ""  # the CEMs'
     then = f", then refining the {config.refine.describe()}" if config.refine.free_knots else ""
     noise = f" noise_exponent={o.noise_exponent}" if hasattr(o, "noise_exponent") else ""  # CMA-ES has none
     return (f"{o.name} N={o.samples} K={o.iterations}{elites}{then} seed={config.seed} robot={escape(config.robot)} "
-            f"dt={config.model.timestep:g} integrator={config.model.integrator}{noise}")
+            f"dt={config.model.timestep:g} integrator={config.model.integrator}{noise}"
+            f"{' mirrored' if config.mirror else ''}")
 
 
 def _refine_overrides(no_refine: bool, samples: int | None, iterations: int | None) -> dict | None:

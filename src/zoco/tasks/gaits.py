@@ -50,15 +50,18 @@ class GaitTask(Task):
 PRONK_TUNED: dict[str, Any] = {
     "horizon": 400, "knots": 25, "model": {**TUNED["model"], "timestep": 0.005},
     "optimizer": {**TUNED["optimizer"], "name": "mcem", "init_std": 0.2, "momentum": 0.6, "noise_exponent": -0.5,
-                  "min_elites": 26}}
-"""The pronk's defaults since the last session of 2026-12-24: Euler on a 5 ms step (the same 2 s in
+                  "min_elites": 26},
+    "mirror": True}
+"""The pronk's defaults since the seventh session of 2026-12-24: Euler on a 5 ms step (the same 2 s in
 400 steps, each rollout twice the simulation), 25 knots, and momentum CEM (gamma 0.6) from a spread
 of 0.2, under noise half as blue as the other gaits' (beta -0.5), with at least 26 elites (26 from
-N 126 to 520, 5 % of N above, a fifth below). On the Go2, seeds 3-5, ahead of Table I at each
-budget measured, 12.8k-204.8k rollouts, and within the paper's 0.02 at 25.6k and at its budget
-(docs/optimizers.md). ``examples/configs/pronk_25_knots.yaml`` names the same settings;
-``pronk_half_blue.yaml`` (30 knots, no floor) and ``pronk_euler_narrow.yaml`` (that at beta -1)
-are the defaults before, earlier on 2026-12-24."""
+N 126 to 520, 5 % of N above, a fifth below), over left-right mirrored controls (`zoco.symmetry`:
+half the knots searched). On the Go2, seeds 3-5, ahead of the default before on each seed at
+12.8k-51.2k rollouts, 1.3-3.6 times, behind it at the paper's budget (0.0088-0.0125 against
+0.0056-0.0081), and within the paper's 0.02 from 25.6k (docs/optimizers.md).
+``examples/configs/pronk_mirrored.yaml`` names the same settings; ``pronk_25_knots.yaml`` (the same
+unmirrored), ``pronk_half_blue.yaml`` (that with 30 knots, no floor) and ``pronk_euler_narrow.yaml``
+(that at beta -1) are the defaults before, earlier on 2026-12-24."""
 
 TROT_BOUND_TUNED: dict[str, Any] = {**TUNED, "optimizer": {**TUNED["optimizer"], "min_elites": 16}}
 """The trot's and the bound's defaults: `TUNED` with at least 16 elites (since the last session of
