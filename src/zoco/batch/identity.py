@@ -10,7 +10,7 @@ import hashlib
 import json
 from typing import Any
 
-from zoco.config import DEFAULT_ROBOT, SolveConfig
+from zoco.config import ADDED_SINCE_SAVED_FIELDS, DEFAULT_ROBOT, SolveConfig
 from zoco.optimizers.cem import CEMConfig
 from zoco.robots.registry import get_robot
 from zoco.settings import ModelConfig
@@ -23,8 +23,6 @@ _OPTIMIZER_SINCE_0_2 = {"cmaes": {"elite_fraction", "parents"},
                         "mcem": {"anneal_color", "min_elites", "noise_exponent"},
                         "mppi": {"anneal_color", "noise_exponent"}}
 """Other optimizers' settings zoco 0.2 did not have, by optimizer: hashed likewise."""
-_SOLVE_SINCE_0_2 = {"mirror"}
-"""Top-level settings zoco 0.2 did not have: hashed likewise."""
 
 
 def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[str, Any] | None = None) -> str:
@@ -37,7 +35,7 @@ def job_id(config: SolveConfig, plan: dict[str, Any] | None, robustness: dict[st
     del data["threads"], data["preset"]  # its values are hashed, not the name that set them
     if plan is not None:
         data["plan_file"] = plan
-    data = _without_added_defaults(data, _SOLVE_SINCE_0_2, SolveConfig(task=config.task))
+    data = _without_added_defaults(data, set(ADDED_SINCE_SAVED_FIELDS), SolveConfig(task=config.task))  # newer fields
     data["model"] = _without_added_defaults(data["model"], _MODEL_SINCE_0_2, ModelConfig())
     if data["robot"] == DEFAULT_ROBOT:
         del data["robot"]
